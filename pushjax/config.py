@@ -1,0 +1,216 @@
+"""All settings in one typed place.
+
+Every value the paper gives is a named field here, with its source. Values the paper leaves
+open (step limit, action scale, workspace, failure cost, pusher start) are chosen here and
+documented with their reasons; README "Choices where the paper is silent" lists them.
+
+Frames: the world frame is the robot base frame (x forward, y left, z up); the table top is
+z = 0. Units: metres, radians, kilograms, seconds.
+
+All dataclasses are frozen; build variants with ``dataclasses.replace``.
+"""
+from __future__ import annotations
+
+import dataclasses
+import pathlib
+from dataclasses import dataclass, field
+from typing import Literal
+
+REPO_ROOT = pathlib.Path(__file__).resolve().parent.parent
+MJCF_DIR = REPO_ROOT / "mjcf"
+OBJECTS_DIR = MJCF_DIR / "objects"
+
+TRAINING_OBJECT = "block"
+UNSEEN_OBJECTS = ("triangle", "circle", "hexagon", "square")
+BUILTIN_OBJECTS = (TRAINING_OBJECT,) + UNSEEN_OBJECTS
+
+RewardName = Literal["contact", "baseline"]
+RewardNames = ("contact", "baseline")
+
+
+class ConfigError(ValueError):
+    """A setting is out of range or inconsistent; the message says which and why."""
+
+
+@dataclass(frozen=True)
+class RandomizationConfig:
+    """Domain randomization, drawn afresh at every episode (paper Table 1).
+
+    Table 1 lists the object position as ``[(0.1, 0.2), (0.45, 0.55)] m``. We read it as
+    x (forward) in (0.45, 0.55) m and y (lateral) in (0.10, 0.20) m in the robot base frame:
+    0.45-0.55 m forward is the Panda's comfortable table reach, 0.1-0.2 m lateral keeps the
+    object beside the target line. The pair order in the paper is ambiguous; this reading is
+    the one the project issue prescribes.
+    """
+
+    mass_range_kg: tuple[float, float] = (0.2, 0.5)           # Table 1
+    friction_range: tuple[float, float] = (0.5, 1.0)          # Table 1 (sliding coefficient)
+    object_x_range_m: tuple[float, float] = (0.45, 0.55)      # Table 1 (our reading)
+    object_y_range_m: tuple[float, float] = (0.10, 0.20)      # Table 1 (our reading)
+    object_yaw_range_rad: tuple[float, float] = (-0.15, 0.15)  # Table 1
+    randomize_physics: bool = True  # False: mass and friction come from the object file
+    randomize_pose: bool = True
+
+
+@dataclass(frozen=True)
+class TaskConfig:
+    """The pushing task: observation, action, termination and reward settings.
+
+    Observation (paper Eq. 4), all in the base frame: ``[d1, d2, theta, px, py, ex, ey]``
+      d1: pusher-to-object distance in the table plane, m (pusher site xy to object CoM xy)
+      d2: object-to-target distance in the table plane, m
+      theta: end-effector yaw about world z relative to the neutral hand yaw, rad
+      px, py: object CoM position, m;  ex, ey: pusher site position, m
+    With ``randomize_target`` the target ``[tx, ty]`` is appended (9 values).
+
+    Action (paper Eq. 5): ``[dx, dy, dtheta]`` in [-1, 1]^3, scaled by ``max_dxy_m`` and
+    ``max_dyaw_rad`` and added to the end-effector *target* pose each 20 Hz step.
+    """
+
+    # Paper values.
+    control_hz: float = 20.0                 # paper 3.1: robot pose updated at 20 Hz
+    success_radius_m: float = 0.02           # paper 4.3.1: success within 2 cm of target
+    contact_lambda: float = 30.0             # paper Eq. 6: lambda = 30
+
+    # Our choices (the paper is silent). See README.
+    max_steps: int = 100                     # 5 s per episode at 20 Hz
+    max_dxy_m: float = 0.02                  # 0.4 m/s at most: under Franka's 1.7 m/s
+    max_dyaw_rad: float = 0.1                # 2 rad/s at most: under Franka's 2.5 rad/s
+    target_xy_m: tuple[float, float] = (0.50, -0.10)  # a 20-30 cm push in -y
+    randomize_target: bool = False
+    target_x_range_m: tuple[float, float] = (0.45, 0.55)
+    target_y_range_m: tuple[float, float] = (-0.12, -0.05)
+    pusher_start_xy_m: tuple[float, float] = (0.50, 0.30)   # behind the object, beside the table
+    pusher_start_jitter_m: float = 0.02      # uniform +/- jitter of the start, per episode
+    pusher_height_m: float = 0.015           # TCP height above the table (fingertips)
+    neutral_yaw_rad: float = 0.0             # hand yaw with theta = 0 (fingers' long side along y)
+    yaw_limit_rad: float = 1.5               # |theta| clipped here
+    # End-effector target workspace (clipped every step), m, base frame.
+    ee_x_range_m: tuple[float, float] = (0.30, 0.70)
+    ee_y_range_m: tuple[float, float] = (-0.30, 0.40)
+    # Object workspace: leaving it is a failure termination, m, base frame.
+    object_x_range_m: tuple[float, float] = (0.30, 0.72)
+    object_y_range_m: tuple[float, float] = (-0.30, 0.40)
+
+    reward: RewardName = "contact"
+    # Cost of a failure termination (object left the workspace). All per-step rewards are
+    # negative (contact: <= 0; reaching: in (-2, -1]), so without a cost ending an episode
+    # early would look attractive. -200 = -2 / (1 - 0.99): as bad as the worst reaching reward
+    # forever. Ablation in BENCHMARKS.md.
+    failure_penalty: float = -200.0
+    success_bonus: float = 0.0               # the paper has none
+    # Contact decoding: a sensor slot counts as touching above this normal force, N.
+    contact_force_threshold_n: float = 1e-3
+    # IK (JAX damped least squares).
+    ik_iterations: int = 3
+    ik_damping: float = 1e-2
+    ik_posture_gain: float = 0.05
+
+    @property
+    def control_dt(self) -> float:
+        """Seconds per control step."""
+        return 1.0 / self.control_hz
+
+    @property
+    def observation_size(self) -> int:
+        return 9 if self.randomize_target else 7
+
+    @property
+    def action_size(self) -> int:
+        return 3
+
+    def validate(self) -> "TaskConfig":
+        if self.reward not in RewardNames:
+            raise ConfigError(f"unknown reward {self.reward!r}; choose one of {', '.join(RewardNames)}")
+        if self.max_steps < 1:
+            raise ConfigError(f"max_steps must be >= 1, got {self.max_steps}")
+        for name in ("max_dxy_m", "max_dyaw_rad", "success_radius_m", "control_hz"):
+            if getattr(self, name) <= 0:
+                raise ConfigError(f"{name} must be > 0, got {getattr(self, name)}")
+        return self
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """Which scene, which physics backend, which task."""
+
+    object_name: str = TRAINING_OBJECT       # a built-in name, or None with object_xml
+    object_xml: str | None = None            # path to a user object file (overrides the name)
+    impl: Literal["auto", "jax", "warp"] = "auto"  # auto: warp where warp-lang imports, else jax
+    task: TaskConfig = field(default_factory=TaskConfig)
+    randomization: RandomizationConfig = field(default_factory=RandomizationConfig)
+
+
+@dataclass(frozen=True)
+class SACConfig:
+    """Soft Actor-Critic hyperparameters; defaults are the paper's (section 3.4)."""
+
+    batch_size: int = 100                    # paper
+    learning_rate: float = 1e-3              # paper
+    replay_buffer_size: int = 1_000_000      # paper
+    discount: float = 0.99                   # paper
+    tau: float = 0.005                       # paper: polyak 0.995 -> tau = 1 - 0.995
+    alpha: float | None = 0.2                # paper: fixed 0.2; None = learned ("auto")
+    grad_updates_per_step: int = 1
+    hidden_sizes: tuple[int, ...] = (256, 256)
+    min_replay_size: int = 1000
+    normalize_observations: bool = True
+    reward_scaling: float = 1.0
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """A whole training run."""
+
+    env: EnvConfig = field(default_factory=EnvConfig)
+    sac: SACConfig = field(default_factory=SACConfig)
+    num_envs: int = 64
+    total_steps: int = 3_000_000             # paper: 150 epochs x 20,000 steps
+    epochs: int = 150                        # paper: one evaluation per epoch
+    eval_episodes: int = 50                  # paper: 50 evaluation episodes per epoch
+    seed: int = 0
+    devices: int | None = None               # None: all local devices
+
+    def validate(self) -> "TrainConfig":
+        self.env.task.validate()
+        if self.num_envs < 1:
+            raise ConfigError(f"--num-envs must be >= 1, got {self.num_envs}")
+        if self.epochs < 1:
+            raise ConfigError(f"--epochs must be >= 1, got {self.epochs}")
+        if self.total_steps < self.epochs:
+            raise ConfigError(f"--total-steps ({self.total_steps}) must be >= --epochs ({self.epochs})")
+        if self.sac.batch_size < 1 or self.sac.grad_updates_per_step < 1:
+            raise ConfigError("batch size and gradient updates per step must be >= 1")
+        if self.sac.alpha is not None and self.sac.alpha < 0:
+            raise ConfigError(f"--alpha must be >= 0 or 'auto', got {self.sac.alpha}")
+        return self
+
+
+def to_dict(cfg) -> dict:
+    """A JSON-ready dict of any config dataclass (tuples become lists)."""
+    return dataclasses.asdict(cfg)
+
+
+def _build(cls, data: dict):
+    kwargs = {}
+    hints = {f.name: f for f in dataclasses.fields(cls)}
+    for key, value in data.items():
+        if key not in hints:
+            continue  # tolerate keys from newer versions
+        sub = {"env": EnvConfig, "sac": SACConfig, "task": TaskConfig,
+               "randomization": RandomizationConfig}.get(key)
+        if sub is not None and isinstance(value, dict):
+            value = _build(sub, value)
+        elif isinstance(value, list):
+            value = tuple(value)
+        kwargs[key] = value
+    return cls(**kwargs)
+
+
+def train_config_from_dict(data: dict) -> TrainConfig:
+    """Inverse of ``to_dict`` for a TrainConfig (checkpoints store it this way)."""
+    return _build(TrainConfig, data)
+
+
+def env_config_from_dict(data: dict) -> EnvConfig:
+    return _build(EnvConfig, data)

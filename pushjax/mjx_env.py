@@ -1,0 +1,212 @@
+"""PushEnv: the pushing task on MJX, as a Brax ``Env`` (jit- and vmap-able).
+
+Physics backend ``impl``: ``"warp"`` (MJX's Warp backend; fast on CPU, needs warp-lang) or
+``"jax"`` (MJX's JAX backend; GPU). ``"auto"`` picks warp where it imports, else jax.
+
+One control step (20 Hz): observation -> action ``[dx, dy, dtheta]`` in [-1, 1]^3 ->
+end-effector target (current pusher pose + scaled increment, clipped to the workspace) ->
+JAX damped-least-squares IK (``pushjax.ik``) -> joint position targets -> ``substeps``
+physics steps -> contact sensors -> reward, termination (``pushjax.task``).
+
+Per-episode randomization lives in ``state.info`` (mass, friction, target) and is applied
+to the model inside ``step``; use ``pushjax.wrappers.wrap_for_training`` (a fresh draw at
+every reset, unlike Brax's AutoResetWrapper, which replays the first reset state).
+
+A state whose physics turns non-finite ends its episode with zero reward and a zero
+observation, is counted in ``metrics['nonfinite']`` and is reset by the wrapper.
+"""
+from __future__ import annotations
+
+import functools
+import importlib.util
+import math
+
+import jax
+import jax.numpy as jnp
+import mujoco
+import numpy as np
+from brax.envs.base import Env, State
+from mujoco import mjx
+
+from pushjax import contact, randomization, task
+from pushjax.config import EnvConfig
+from pushjax.ik import PandaKinematics
+from pushjax.scene import Scene, build_scene, object_nominal_friction, object_rest_height
+
+READY_Q = np.array([0.0, -math.pi / 4, 0.0, -3 * math.pi / 4, 0.0, math.pi / 2, math.pi / 4])
+WARP_NACONMAX = 24   # contact slots per world (box-plane 4 + pusher-object up to 8, margin)
+WARP_NJMAX = 128     # constraint rows per world
+# Warp's contact buffer is one pool shared by every world of a vmapped batch, so it is sized
+# for the largest batch the env will run in (``max_worlds``).
+
+
+def warp_available() -> bool:
+    return importlib.util.find_spec("warp") is not None
+
+
+def resolve_impl(impl: str) -> str:
+    if impl == "auto":
+        return "warp" if warp_available() else "jax"
+    if impl == "warp" and not warp_available():
+        raise RuntimeError("impl='warp' needs the warp-lang package (pip install warp-lang); or use impl='jax'")
+    if impl not in ("jax", "warp"):
+        raise ValueError(f"unknown physics backend {impl!r}; use auto, jax or warp")
+    return impl
+
+
+def metric_names(cfg: EnvConfig) -> tuple[str, ...]:
+    terms = {"contact": ("push_angle", "push_lever", "reach"), "baseline": ("progress", "reach")}[cfg.task.reward]
+    return tuple(f"reward/{t}" for t in terms + ("failure", "success")) + (
+        "theta", "d3", "contact", "d1", "d2", "final_d2", "success", "failure", "nonfinite")
+
+
+class TaskModel:
+    """What both simulators share: scene, kinematics, home posture, nominal physics."""
+
+    def __init__(self, cfg: EnvConfig, scene: Scene | None = None):
+        self.cfg = cfg
+        self.task_cfg = cfg.task.validate()
+        self.scene = scene or build_scene(cfg.object_xml or cfg.object_name)
+        m = self.scene.model
+        self.ids = self.scene.ids
+        self.kin = PandaKinematics.from_model(m)
+        self.substeps = max(1, int(round(self.task_cfg.control_dt / m.opt.timestep)))
+        self.rest_height = object_rest_height(m, self.ids)
+        self.nominal_friction = object_nominal_friction(m, self.ids)
+        h = self.task_cfg.pusher_height_m
+        start = jnp.array([*self.task_cfg.pusher_start_xy_m, h])
+        self.q_home = np.asarray(self.kin.solve(jnp.asarray(READY_Q), start, self.task_cfg.neutral_yaw_rad,
+                                                jnp.asarray(READY_Q), iterations=60))
+
+    def episode(self, key) -> randomization.EpisodeParams:
+        return randomization.draw_episode(key, self.cfg.randomization, self.task_cfg,
+                                          self.ids.nominal_mass, self.nominal_friction)
+
+    def start_q(self, pusher_xy):
+        """Joint configuration with the pusher at ``pusher_xy`` (IK from the home posture)."""
+        p = jnp.concatenate([pusher_xy, jnp.array([self.task_cfg.pusher_height_m])])
+        return self.kin.solve(jnp.asarray(self.q_home), p, self.task_cfg.neutral_yaw_rad,
+                              jnp.asarray(self.q_home), iterations=8)
+
+    def joint_targets(self, q_now, ee_target):
+        """IK joint targets (7,) for an end-effector target ``(x, y, theta)``."""
+        t = self.task_cfg
+        p = jnp.stack([ee_target[0], ee_target[1], jnp.asarray(t.pusher_height_m, ee_target.dtype)])
+        return self.kin.solve(q_now, p, ee_target[2] + t.neutral_yaw_rad, jnp.asarray(self.q_home),
+                              iterations=t.ik_iterations, damping=t.ik_damping, posture_gain=t.ik_posture_gain)
+
+    def initial_qpos(self, params: randomization.EpisodeParams, q_arm, xp):
+        qpos = xp.asarray(self.scene.model.qpos0).copy() if xp is np else jnp.asarray(self.scene.model.qpos0)
+        a = self.ids.object_qpos_adr
+        obj = xp.concatenate([params.object_xy, xp.asarray([self.rest_height]),
+                              randomization.yaw_quat(params.object_yaw, xp)])
+        if xp is np:
+            qpos[self.ids.arm_qpos_adr] = q_arm
+            qpos[a:a + 7] = obj
+            return qpos
+        return qpos.at[self.ids.arm_qpos_adr].set(q_arm).at[a:a + 7].set(obj)
+
+
+class PushEnv(Env):
+    """Brax environment for the pushing task on MJX. See the module docstring."""
+
+    def __init__(self, cfg: EnvConfig = EnvConfig(), scene: Scene | None = None, max_worlds: int = 1024):
+        self.cfg = cfg
+        self.max_worlds = max_worlds
+        self.core = TaskModel(cfg, scene)
+        self.impl = resolve_impl(cfg.impl)
+        if self.impl == "warp":
+            import warp as wp  # noqa: F401  (quiet the kernel-load log)
+            wp.config.quiet = True
+        m = self.core.scene.model
+        self._mj_model = m
+        self.mx = mjx.put_model(m, impl=self.impl)
+        self._nominal = randomization.nominal_fields(self.mx)
+        self._metric_names = metric_names(cfg)
+        self._sensor_adr = tuple(int(a) for a in self.core.ids.contact_sensor_adr)
+
+    # -- Brax Env interface ---------------------------------------------------------------
+    @property
+    def observation_size(self) -> int:
+        return self.cfg.task.observation_size
+
+    @property
+    def action_size(self) -> int:
+        return self.cfg.task.action_size
+
+    @property
+    def backend(self) -> str:
+        return f"mjx-{self.impl}"
+
+    def _model(self, mass, friction):
+        f = randomization.object_physics(self._nominal, self.core.ids, mass, friction, jnp)
+        return self.mx.replace(**f._asdict())
+
+    def _make_data(self):
+        if self.impl == "warp":
+            return mjx.make_data(self._mj_model, impl="warp", naconmax=WARP_NACONMAX * self.max_worlds,
+                                 njmax=WARP_NJMAX)
+        return mjx.make_data(self.mx)
+
+    def _view(self, d, target_xy):
+        reading = contact.decode(d.sensordata, self._sensor_adr, jnp)
+        return task.view_from_data(d, self.core.ids, target_xy, self.cfg.task, reading, jnp)
+
+    def reset(self, rng: jax.Array) -> State:
+        rng, key = jax.random.split(rng)
+        params = self.core.episode(key)
+        q_arm = self.core.start_q(params.pusher_xy)
+        d = self._make_data()
+        ids = self.core.ids
+        d = d.replace(qpos=self.core.initial_qpos(params, q_arm, jnp),
+                      ctrl=d.ctrl.at[ids.arm_ctrl].set(q_arm),
+                      mocap_pos=d.mocap_pos.at[ids.target_mocap].set(
+                          jnp.concatenate([params.target_xy, jnp.zeros(1)])))
+        d = mjx.forward(self._model(params.mass, params.friction), d)
+        view = self._view(d, params.target_xy)
+        obs = task.observe(view, self.cfg.task, jnp)
+        zero = jnp.zeros(())
+        metrics = {k: zero for k in self._metric_names}
+        metrics["d1"] = obs[0]
+        metrics["d2"] = obs[1]
+        info = {"rng": rng, "target": params.target_xy, "mass": params.mass, "friction": params.friction}
+        return State(pipeline_state=d, obs=obs, reward=zero, done=zero, metrics=metrics, info=info)
+
+    def step(self, state: State, action: jax.Array) -> State:
+        d0 = state.pipeline_state
+        info = state.info
+        target_xy = info["target"]
+        prev = self._view(d0, target_xy)
+        ee = task.ee_target(prev, action, self.cfg.task, jnp)
+        q_now = d0.qpos[self.core.ids.arm_qpos_adr]
+        q_cmd = self.core.joint_targets(q_now, ee)
+        d = d0.replace(ctrl=d0.ctrl.at[self.core.ids.arm_ctrl].set(q_cmd))
+        m = self._model(info["mass"], info["friction"])
+        d = jax.lax.fori_loop(0, self.core.substeps, lambda _, x: mjx.step(m, x), d)
+        view = self._view(d, target_xy)
+        res = task.evaluate_step(view, prev, self.cfg.task, jnp)
+        obs = task.observe(view, self.cfg.task, jnp)
+
+        finite = jnp.all(jnp.isfinite(d.qpos)) & jnp.all(jnp.isfinite(d.qvel)) & jnp.all(jnp.isfinite(obs))
+        zero = jnp.zeros(())
+        reward = jnp.where(finite, res.reward, zero)
+        obs = jnp.where(finite, obs, jnp.zeros_like(obs))
+        done = (res.outcome.success | res.outcome.failure | ~finite).astype(jnp.float32)
+        g = res.geometry
+        # The episode's last step (done, or truncation next): summed over an episode by
+        # Brax's evaluator, final_d2 is the final object-target distance.
+        last = (done > 0) | (info.get("steps", zero) + 1 >= self.cfg.task.max_steps)
+        metrics = {f"reward/{k}": jnp.where(finite, v, zero) for k, v in res.terms.items()}
+        metrics.update(theta=g.theta, d3=g.d3, contact=g.in_contact.astype(jnp.float32), d1=obs[0], d2=obs[1],
+                       final_d2=jnp.where(last, obs[1], zero),
+                       success=(res.outcome.success & finite).astype(jnp.float32),
+                       failure=(res.outcome.failure & finite).astype(jnp.float32),
+                       nonfinite=(~finite).astype(jnp.float32))
+        metrics = {k: jnp.where(finite, v, zero) if k != "nonfinite" else v for k, v in metrics.items()}
+        return state.replace(pipeline_state=d, obs=obs, reward=reward, done=done, metrics=metrics)
+
+
+@functools.lru_cache(maxsize=None)
+def make_env(cfg: EnvConfig = EnvConfig(), max_worlds: int = 1024) -> PushEnv:
+    """A PushEnv for ``cfg`` (cached: building one compiles the scene and solves the home IK)."""
+    return PushEnv(cfg, max_worlds=max_worlds)

@@ -1,0 +1,201 @@
+"""The pushing task itself, independent of any simulator (paper sections 3.2-3.3).
+
+**Task.** A Franka Panda whose closed hand is the pusher must reach an object on the table
+and push it until its centre of mass is within ``success_radius_m`` (2 cm) of a target.
+
+**Randomizations** (every episode, Table 1; ``pushjax.randomization``): object mass
+U(0.2, 0.5) kg, friction U(0.5, 1.0), position x U(0.45, 0.55) m, y U(0.10, 0.20) m,
+yaw U(-0.15, 0.15) rad; optionally the target.
+
+**Success**: object CoM within 2 cm (xy) of the target -> termination.
+**Failure**: object CoM leaves the object workspace box -> termination with
+``failure_penalty``. **Truncation**: ``max_steps`` control steps (Brax's EpisodeWrapper
+marks it in ``info['truncation']`` so SAC bootstraps through it).
+
+Everything here is a pure function of a small ``TaskView`` of the state and works with
+``numpy`` (C MuJoCo evaluation, the real robot) and ``jax.numpy`` (MJX training under jit):
+pass the array module as ``xp``. One definition for every backend.
+"""
+from __future__ import annotations
+
+from typing import Callable, NamedTuple
+
+from pushjax.config import TaskConfig
+from pushjax.contact import ContactReading
+
+
+class TaskView(NamedTuple):
+    """What the task reads from the world. Base frame, metres, radians."""
+
+    pusher_xy: object     # (2,) pusher site (TCP) position
+    pusher_yaw: object    # () end-effector yaw relative to the neutral hand yaw
+    object_xy: object     # (2,) object centre of mass
+    target_xy: object     # (2,) target position
+    contact: ContactReading
+
+
+def view_from_data(data, ids, target_xy, task: TaskConfig, contact: ContactReading, xp) -> TaskView:
+    """Build the view from an ``mujoco.MjData`` or ``mjx.Data`` (same field names)."""
+    site = ids.pusher_site
+    xmat = xp.reshape(data.site_xmat[site], (3, 3))
+    return TaskView(
+        pusher_xy=data.site_xpos[site, :2],
+        pusher_yaw=yaw_from_xmat(xmat, xp) - task.neutral_yaw_rad,
+        object_xy=data.xipos[ids.object_body, :2],
+        target_xy=target_xy,
+        contact=contact,
+    )
+
+
+def yaw_from_xmat(xmat, xp):
+    """Yaw about world z of a frame pointing down (z axis = -world z): atan2 of its x axis."""
+    return xp.arctan2(xmat[1, 0], xmat[0, 0])
+
+
+def wrap_angle(a, xp):
+    """Wrap to (-pi, pi]."""
+    return xp.arctan2(xp.sin(a), xp.cos(a))
+
+
+# --- Observation (Eq. 4) -----------------------------------------------------------------
+
+def observe(view: TaskView, task: TaskConfig, xp):
+    """``[d1, d2, theta, px, py, ex, ey]`` (+ ``[tx, ty]`` when the target is randomized)."""
+    d1 = xp.linalg.norm(view.object_xy - view.pusher_xy)
+    d2 = xp.linalg.norm(view.target_xy - view.object_xy)
+    parts = [xp.stack([d1, d2, view.pusher_yaw]), view.object_xy, view.pusher_xy]
+    if task.randomize_target:
+        parts.append(view.target_xy)
+    return xp.concatenate(parts)
+
+
+OBSERVATION_NAMES = ("d1", "d2", "theta", "px", "py", "ex", "ey")
+
+
+def observation_names(task: TaskConfig) -> tuple[str, ...]:
+    return OBSERVATION_NAMES + (("tx", "ty") if task.randomize_target else ())
+
+
+# --- Contact geometry (Fig. 4) -------------------------------------------------------------
+
+class ContactGeometry(NamedTuple):
+    in_contact: object   # () bool
+    theta: object        # () rad in [0, pi]: force direction vs object->target line
+    d3: object           # () m: lever arm of the force about the object's CoM
+
+
+def _cross2(a, b):
+    return a[0] * b[1] - a[1] * b[0]
+
+
+def contact_geometry(view: TaskView, task: TaskConfig, xp) -> ContactGeometry:
+    """theta and d3 of paper Eq. 6 from the pusher's total contact force (table plane)."""
+    f_xy = view.contact.force[:2]
+    f_norm = xp.linalg.norm(f_xy)
+    in_contact = (view.contact.normal_force > task.contact_force_threshold_n) & (
+        f_norm > task.contact_force_threshold_n)
+    u = f_xy / xp.maximum(f_norm, 1e-9)
+    to_target = view.target_xy - view.object_xy
+    theta = xp.arctan2(xp.abs(_cross2(u, to_target)), xp.sum(u * to_target))
+    d3 = xp.abs(_cross2(u, view.object_xy - view.contact.point[:2]))
+    zero = xp.zeros(())
+    return ContactGeometry(in_contact=in_contact,
+                           theta=xp.where(in_contact, theta, zero),
+                           d3=xp.where(in_contact, d3, zero))
+
+
+# --- Rewards (Eq. 6 and Eq. 7) -------------------------------------------------------------
+# Each reward is a dict of named terms; the step reward is their sum. Every term is logged.
+
+def contact_reward_terms(view: TaskView, prev_view: TaskView, geom: ContactGeometry,
+                         task: TaskConfig, xp) -> dict:
+    """Paper Eq. 6. In contact: -theta - lambda*d3. Otherwise exp(-d) - 2.
+
+    The paper writes d3 in the no-contact branch, where the lever arm is undefined; we use
+    the pusher-object distance d1 (m), which draws the pusher to the object as intended.
+    """
+    d1 = xp.linalg.norm(view.object_xy - view.pusher_xy)
+    c = geom.in_contact
+    zero = xp.zeros(())
+    return {
+        "push_angle": xp.where(c, -geom.theta, zero),
+        "push_lever": xp.where(c, -task.contact_lambda * geom.d3, zero),
+        "reach": xp.where(c, zero, xp.exp(-d1) - 2.0),
+    }
+
+
+BASELINE_PROGRESS_EPS_M = 1e-4  # d2 must shrink by 0.1 mm to count: ignores resting jitter
+
+
+def baseline_reward_terms(view: TaskView, prev_view: TaskView, geom: ContactGeometry,
+                          task: TaskConfig, xp) -> dict:
+    """Paper Eq. 7. 1 if the object got closer to the target this step, else exp(-d) - 2.
+
+    As in Eq. 6, the ``d3`` of the paper's second branch is read as d1.
+    """
+    d1 = xp.linalg.norm(view.object_xy - view.pusher_xy)
+    d2 = xp.linalg.norm(view.target_xy - view.object_xy)
+    d2_prev = xp.linalg.norm(prev_view.target_xy - prev_view.object_xy)
+    closer = (d2 - d2_prev) < -BASELINE_PROGRESS_EPS_M
+    zero = xp.zeros(())
+    return {
+        "progress": xp.where(closer, 1.0 + zero, zero),
+        "reach": xp.where(closer, zero, xp.exp(-d1) - 2.0),
+    }
+
+
+REWARDS: dict[str, Callable] = {"contact": contact_reward_terms, "baseline": baseline_reward_terms}
+
+
+# --- Termination ---------------------------------------------------------------------------
+
+class Outcome(NamedTuple):
+    success: object   # () bool
+    failure: object   # () bool
+    d2: object        # () m
+
+
+def outcome(view: TaskView, task: TaskConfig, xp) -> Outcome:
+    d2 = xp.linalg.norm(view.target_xy - view.object_xy)
+    x, y = view.object_xy[0], view.object_xy[1]
+    inside = ((x >= task.object_x_range_m[0]) & (x <= task.object_x_range_m[1])
+              & (y >= task.object_y_range_m[0]) & (y <= task.object_y_range_m[1]))
+    success = d2 < task.success_radius_m
+    return Outcome(success=success, failure=(~inside) & (~success), d2=d2)
+
+
+def terminal_terms(out: Outcome, task: TaskConfig, xp) -> dict:
+    zero = xp.zeros(())
+    return {
+        "failure": xp.where(out.failure, task.failure_penalty + zero, zero),
+        "success": xp.where(out.success, task.success_bonus + zero, zero),
+    }
+
+
+class StepResult(NamedTuple):
+    reward: object
+    terms: dict
+    geometry: ContactGeometry
+    outcome: Outcome
+
+
+def evaluate_step(view: TaskView, prev_view: TaskView, task: TaskConfig, xp) -> StepResult:
+    """Reward, its terms, contact geometry and outcome of one control step."""
+    geom = contact_geometry(view, task, xp)
+    out = outcome(view, task, xp)
+    terms = dict(REWARDS[task.reward](view, prev_view, geom, task, xp))
+    terms.update(terminal_terms(out, task, xp))
+    reward = sum(terms.values())
+    return StepResult(reward=reward, terms=terms, geometry=geom, outcome=out)
+
+
+# --- Action (Eq. 5) ------------------------------------------------------------------------
+
+def ee_target(view: TaskView, action, task: TaskConfig, xp):
+    """Next end-effector target (x, y, yaw-relative-to-neutral) from the current pose and a
+    normalized action in [-1, 1]^3, clipped to the end-effector workspace and yaw limit."""
+    a = xp.clip(action, -1.0, 1.0)
+    x = xp.clip(view.pusher_xy[0] + a[0] * task.max_dxy_m, *task.ee_x_range_m)
+    y = xp.clip(view.pusher_xy[1] + a[1] * task.max_dxy_m, *task.ee_y_range_m)
+    yaw = xp.clip(view.pusher_yaw + a[2] * task.max_dyaw_rad, -task.yaw_limit_rad, task.yaw_limit_rad)
+    return xp.stack([x, y, yaw])
