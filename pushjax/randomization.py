@@ -7,8 +7,10 @@ exactly the same episode for the same key.
 ``object_physics`` applies a drawn mass and friction to the model's arrays (numpy or
 jax.numpy): mass, the inertia tensor (scaled with the mass: same shape, same density
 distribution) and the constraint-softness weights MuJoCo derived from the nominal mass at
-compile time (``body_invweight0``/``dof_invweight0`` scale with 1/mass), so a lighter
-object is not artificially softer in contact. Friction sets the sliding coefficient of the
+compile time (``body_invweight0``/``dof_invweight0`` scale with 1/mass, ``dof_M0`` and
+``body_subtreemass`` with the mass), exactly as ``mj_setConst`` would recompute them.
+Leaving ``dof_M0`` stale makes contacts explode at 5 ms steps (seen: 0.5 kg block shot off
+at 400 m/s on first contact). Friction sets the sliding coefficient of the
 object's geoms; the table and pusher have 0.5 (the bottom of Table 1's range) and MuJoCo
 takes the larger of the two geoms', so the object's value decides.
 """
@@ -63,13 +65,16 @@ class ObjectPhysicsFields(NamedTuple):
     body_inertia: object
     body_invweight0: object
     dof_invweight0: object
+    dof_M0: object
+    body_subtreemass: object
     geom_friction: object
 
 
 def nominal_fields(model) -> ObjectPhysicsFields:
     """The model's arrays that ``object_physics`` rewrites (a MjModel or an mjx.Model)."""
     return ObjectPhysicsFields(model.body_mass, model.body_inertia, model.body_invweight0,
-                               model.dof_invweight0, model.geom_friction)
+                               model.dof_invweight0, model.dof_M0, model.body_subtreemass,
+                               model.geom_friction)
 
 
 def object_physics(nominal: ObjectPhysicsFields, ids, mass, friction, xp) -> ObjectPhysicsFields:
@@ -89,6 +94,9 @@ def object_physics(nominal: ObjectPhysicsFields, ids, mass, friction, xp) -> Obj
         body_inertia=setv(nominal.body_inertia, b, nominal.body_inertia[b] * scale),
         body_invweight0=setv(nominal.body_invweight0, b, nominal.body_invweight0[b] / scale),
         dof_invweight0=setv(nominal.dof_invweight0, dofs, nominal.dof_invweight0[dofs] / scale),
+        dof_M0=setv(nominal.dof_M0, dofs, nominal.dof_M0[dofs] * scale),
+        body_subtreemass=setv(setv(nominal.body_subtreemass, b, mass), 0,
+                              nominal.body_subtreemass[0] + mass - ids.nominal_mass),
         geom_friction=setv(nominal.geom_friction, (geoms, 0), friction),
     )
 
