@@ -1,0 +1,80 @@
+"""Policies with one interface for every consumer (evaluation, deployment, tests):
+``policy.act(obs, target_xy) -> action`` with numpy in, numpy out; ``act_batch`` in JAX.
+
+* ``NeuralPolicy``: a trained SAC actor from a checkpoint (deterministic: the mode of
+  the tanh-Gaussian), jitted once.
+* ``ScriptedPolicy``: the reference pusher of ``pushjax.scripted``.
+"""
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from pushjax.config import TaskConfig
+from pushjax.scripted import scripted_action
+from pushjax.training import checkpoint as ckpt
+from pushjax.training.networks import make_networks
+from brax.training.agents.sac import networks as sac_networks
+
+
+class PolicyMismatchError(ckpt.CheckpointError):
+    """The policy's observation/action sizes do not fit the task it is asked to run."""
+
+
+@dataclass(frozen=True)
+class ScriptedPolicy:
+    task: TaskConfig
+    name: str = "scripted"
+
+    def act(self, obs, target_xy):
+        return np.asarray(scripted_action(np.asarray(obs), np.asarray(target_xy), self.task, np))
+
+    def act_batch(self, obs, target_xy):
+        return jax.vmap(lambda o, t: scripted_action(o, t, self.task, jnp))(obs, target_xy)
+
+
+class NeuralPolicy:
+    def __init__(self, checkpoint: ckpt.Checkpoint):
+        self.checkpoint = checkpoint
+        self.config = checkpoint.config
+        self.task = checkpoint.config.env.task
+        self.name = checkpoint.path.name
+        nets = make_networks(self.config.sac, checkpoint.observation_size, checkpoint.action_size)
+        make_policy = sac_networks.make_inference_fn(nets)
+        params = jax.tree.map(jnp.asarray, checkpoint.params)
+        try:
+            fn = make_policy(params, deterministic=True)
+            self._batch = jax.jit(lambda o: fn(o, jax.random.PRNGKey(0))[0])
+            self._one = jax.jit(lambda o: fn(o[None], jax.random.PRNGKey(0))[0][0])
+            self._one(jnp.zeros(checkpoint.observation_size))
+        except Exception as exc:  # parameter shapes that do not fit the networks
+            raise ckpt.CheckpointError(
+                f"checkpoint {checkpoint.path}: parameters do not fit the configured networks ({type(exc).__name__})"
+            ) from None
+
+    def check_fits(self, task: TaskConfig) -> None:
+        if task.observation_size != self.checkpoint.observation_size or task.action_size != self.checkpoint.action_size:
+            raise PolicyMismatchError(
+                f"checkpoint {self.checkpoint.path} expects observations of size {self.checkpoint.observation_size} "
+                f"and actions of size {self.checkpoint.action_size}, but the task has "
+                f"{task.observation_size} and {task.action_size}")
+
+    def act(self, obs, target_xy=None):
+        return np.asarray(self._one(jnp.asarray(obs, jnp.float32)))
+
+    def act_batch(self, obs, target_xy=None):
+        return self._batch(obs)
+
+
+def load_policy(path_or_name: str | os.PathLike, task: TaskConfig | None = None):
+    """``"scripted"`` or a checkpoint directory. Raises CheckpointError with a one-line message."""
+    if str(path_or_name) == "scripted":
+        return ScriptedPolicy(task or TaskConfig())
+    pol = NeuralPolicy(ckpt.load(path_or_name))
+    if task is not None:
+        pol.check_fits(task)
+    return pol
