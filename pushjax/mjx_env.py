@@ -203,6 +203,7 @@ class PushEnv(Env):
                        failure=(res.outcome.failure & finite).astype(jnp.float32),
                        nonfinite=(~finite).astype(jnp.float32))
         metrics = {k: jnp.where(finite, v, zero) if k != "nonfinite" else v for k, v in metrics.items()}
+        metrics = {**state.metrics, **metrics}  # keep keys wrappers added (e.g. Brax's eval 'reward')
         return state.replace(pipeline_state=d, obs=obs, reward=reward, done=done, metrics=metrics)
 
 

@@ -1,0 +1,174 @@
+"""Train the pushing policy with Brax SAC on the MJX environment.
+
+  python train.py --num-envs 64                 # the paper's settings (contact reward)
+  python train.py --preset fast                 # our fastest GPU settings
+  python train.py --preset smoke                # a CPU run of a few minutes
+  python train.py --reward baseline --seed 1
+  python train.py --resume runs/contact-s0      # continue a killed run
+
+Every option defaults to the paper where the paper gives a value (SAC: batch 100, lr 1e-3,
+buffer 1e6, discount 0.99, polyak 0.995, alpha 0.2; 150 epochs x 20,000 steps; 50
+evaluation episodes per epoch). A preset replaces the defaults; options given on the
+command line override the preset.
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import os
+import pathlib
+import sys
+import time
+
+PRESETS = {
+    # Paper settings (no overrides).
+    "paper": {},
+    # GPU: many environments, larger batches and several updates per step. See BENCHMARKS.md.
+    "fast": dict(num_envs=1024, total_steps=2_000_000, epochs=20, batch_size=1024, grad_updates_per_step=4,
+                 learning_rate=1e-3, min_replay_size=8192, hidden_sizes=(256, 256)),
+    # CPU: finishes in a few minutes on 2 cores (Warp backend); proves the pipeline, not the result.
+    "smoke": dict(num_envs=16, total_steps=4_000, epochs=2, eval_episodes=8, batch_size=64,
+                  grad_updates_per_step=1, min_replay_size=256, hidden_sizes=(64, 64)),
+}
+
+
+def _alpha(text: str):
+    if text == "auto":
+        return "auto"
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--alpha takes a number or 'auto', not {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError("--alpha must be >= 0")
+    return value
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(float(text))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, not {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
+    return value
+
+
+def _sizes(text: str) -> tuple[int, ...]:
+    try:
+        sizes = tuple(int(s) for s in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--hidden takes sizes like 256,256, not {text!r}") from None
+    if not sizes or min(sizes) < 1:
+        raise argparse.ArgumentTypeError("--hidden sizes must be >= 1")
+    return sizes
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--preset", choices=sorted(PRESETS), default=None,
+                   help="a bundle of settings: paper (default), fast (GPU), smoke (CPU, minutes)")
+    p.add_argument("--reward", choices=("contact", "baseline"), default="contact",
+                   help="contact: paper Eq. 6 (default); baseline: paper Eq. 7")
+    p.add_argument("--object", default="block", help="training object: a built-in name or an object .xml")
+    p.add_argument("--num-envs", type=_positive_int, help="parallel environments (paper-preset default 64)")
+    p.add_argument("--total-steps", type=_positive_int, help="environment steps in all (default 3,000,000)")
+    p.add_argument("--epochs", type=_positive_int, help="epochs; one evaluation after each (default 150)")
+    p.add_argument("--eval-episodes", type=_positive_int, help="evaluation episodes per epoch (default 50)")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--out", type=pathlib.Path, help="run directory (default runs/<reward>-s<seed>-<time>)")
+    p.add_argument("--resume", type=pathlib.Path, metavar="DIR",
+                   help="continue the run in DIR from its last checkpoint (learner state restored)")
+    g = p.add_argument_group("SAC (defaults: the paper)")
+    g.add_argument("--batch-size", type=_positive_int, help="minibatch size (paper 100)")
+    g.add_argument("--learning-rate", "--lr", type=float, help="Adam learning rate (paper 1e-3)")
+    g.add_argument("--buffer-size", type=_positive_int, help="replay buffer size (paper 1e6)")
+    g.add_argument("--discount", type=float, help="discount gamma (paper 0.99)")
+    g.add_argument("--tau", type=float, help="target-network rate; polyak = 1 - tau (paper 0.005)")
+    g.add_argument("--alpha", type=_alpha, default=None,
+                   help="entropy coefficient: a number (paper: 0.2, fixed) or 'auto' (learned, Brax's default)")
+    g.add_argument("--grad-updates-per-step", type=_positive_int, help="gradient updates per environment step (1)")
+    g.add_argument("--hidden", type=_sizes, help="hidden layer sizes for actor and critics (256,256)")
+    g.add_argument("--min-replay", type=_positive_int, help="transitions collected before learning (1000)")
+    t = p.add_argument_group("task choices (the paper is silent; see README)")
+    t.add_argument("--failure-penalty", type=float, help="reward when the object leaves the workspace (-200)")
+    t.add_argument("--max-steps", type=_positive_int, help="step limit per episode (100 = 5 s)")
+    t.add_argument("--impl", choices=("auto", "jax", "warp"), default="auto",
+                   help="MJX physics backend (auto: warp if installed, else jax)")
+    p.add_argument("--devices", type=_positive_int, help="local devices to use (default: all)")
+    p.add_argument("--quiet", action="store_true", help="no per-epoch progress lines")
+    return p
+
+
+def build_config(args):
+    from pushjax.config import EnvConfig, SACConfig, TaskConfig, TrainConfig  # noqa: PLC0415
+
+    preset = PRESETS[args.preset or "paper"]
+    pick = lambda cli, key, default: cli if cli is not None else preset.get(key, default)  # noqa: E731
+    sac_d, cfg_d, task_d = SACConfig(), TrainConfig(), TaskConfig()
+    alpha = {None: sac_d.alpha, "auto": None}.get(args.alpha, args.alpha)
+    sac = SACConfig(
+        batch_size=pick(args.batch_size, "batch_size", sac_d.batch_size),
+        learning_rate=pick(args.learning_rate, "learning_rate", sac_d.learning_rate),
+        replay_buffer_size=pick(args.buffer_size, "replay_buffer_size", sac_d.replay_buffer_size),
+        discount=pick(args.discount, "discount", sac_d.discount),
+        tau=pick(args.tau, "tau", sac_d.tau),
+        alpha=alpha,
+        grad_updates_per_step=pick(args.grad_updates_per_step, "grad_updates_per_step", sac_d.grad_updates_per_step),
+        hidden_sizes=pick(args.hidden, "hidden_sizes", sac_d.hidden_sizes),
+        min_replay_size=pick(args.min_replay, "min_replay_size", sac_d.min_replay_size),
+    )
+    task = dataclasses.replace(
+        task_d, reward=args.reward,
+        failure_penalty=args.failure_penalty if args.failure_penalty is not None else task_d.failure_penalty,
+        max_steps=args.max_steps or task_d.max_steps)
+    env = EnvConfig(object_name=args.object, impl=args.impl, task=task)
+    return TrainConfig(
+        env=env, sac=sac,
+        num_envs=pick(args.num_envs, "num_envs", cfg_d.num_envs),
+        total_steps=pick(args.total_steps, "total_steps", cfg_d.total_steps),
+        epochs=pick(args.epochs, "epochs", cfg_d.epochs),
+        eval_episodes=pick(args.eval_episodes, "eval_episodes", cfg_d.eval_episodes),
+        seed=args.seed, devices=args.devices,
+    )
+
+
+def main(argv=None) -> int:
+    args = parser().parse_args(argv)
+    os.environ.setdefault("XLA_PYTHON_CLIENT_PREALLOCATE", "false")
+    try:
+        from pushjax.config import ConfigError  # noqa: PLC0415
+        from pushjax.scene import ObjectFileError  # noqa: PLC0415
+        from pushjax.training import checkpoint as ckpt  # noqa: PLC0415
+        from pushjax.training import sac  # noqa: PLC0415
+        import jax  # noqa: PLC0415
+
+        if args.resume is not None:
+            rdir = args.resume
+            cfg, meta, _ = sac.resume_point(rdir)
+            out = rdir
+        else:
+            cfg = build_config(args).validate()
+            out = args.out or pathlib.Path("runs") / f"{cfg.env.task.reward}-s{cfg.seed}-{time.strftime('%Y%m%d-%H%M%S')}"
+            if (out / "last").exists():
+                raise ConfigError(f"{out} already holds a run; use --resume {out} or another --out")
+        if jax.default_backend() == "cpu" and args.preset != "smoke" and cfg.total_steps > 100_000:
+            print(f"note: no GPU found (JAX backend: cpu). {cfg.total_steps:,} steps will take a long time "
+                  "here; for a run of a few minutes use: python train.py --preset smoke", file=sys.stderr)
+        print(f"run directory: {out}  (devices: {cfg.devices or jax.local_device_count()} x "
+              f"{jax.devices()[0].device_kind}; reward {cfg.env.task.reward}; {cfg.num_envs} envs; "
+              f"alpha {'auto' if cfg.sac.alpha is None else cfg.sac.alpha})", file=sys.stderr)
+        result = sac.train(cfg, out, resume_dir=args.resume, quiet=args.quiet)
+    except (ConfigError, ObjectFileError, ckpt.CheckpointError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"\ninterrupted: resume with python train.py --resume {out}", file=sys.stderr)
+        return 130
+    print(f"done: success {result.final_success_rate:.2f} after {result.env_steps:,} steps in "
+          f"{result.wall_s / 60:.1f} min; policy in {result.run_dir / 'final'}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
