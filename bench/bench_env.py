@@ -1,0 +1,114 @@
+"""Control steps per second of the vectorized PushEnv (contact reward), and where the time goes.
+
+  python bench/bench_env.py --envs 64 1024 4096 8192 --impl jax --json out.json   # GPU (device run)
+  python bench/bench_env.py --cpu-mujoco                                           # C MuJoCo, this CPU
+
+A control step = IK + 10 physics substeps + contact sensors + reward + observation.
+Breakdown (separately jitted pieces, same batch): physics substeps alone, IK alone, reward
+and observation alone.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+
+def timeit(fn, *args, reps=10):
+    out = fn(*args)
+    jax.block_until_ready(out)
+    t = time.perf_counter()
+    for _ in range(reps):
+        out = fn(*args)
+    jax.block_until_ready(out)
+    return (time.perf_counter() - t) / reps
+
+
+def bench_mjx(n_envs: list[int], impl: str, reps: int) -> list[dict]:
+    from mujoco import mjx
+    from pushjax import task
+    from pushjax.config import EnvConfig
+    from pushjax.mjx_env import PushEnv
+
+    rows = []
+    for n in n_envs:
+        env = PushEnv(EnvConfig(impl=impl), max_worlds=n)
+        t0 = time.perf_counter()
+        reset = jax.jit(jax.vmap(env.reset))
+        step = jax.jit(jax.vmap(env.step))
+        state = reset(jax.random.split(jax.random.PRNGKey(0), n))
+        act = jax.random.uniform(jax.random.PRNGKey(1), (n, 3), minval=-1, maxval=1)
+        jax.block_until_ready(step(state, act).obs)
+        compile_s = time.perf_counter() - t0
+
+        def run(s, a):
+            def body(s, _):
+                s = jax.vmap(env.step)(s, a)
+                return s, s.reward
+            return jax.lax.scan(body, s, None, length=10)
+
+        run = jax.jit(run)
+        dt = timeit(run, state, act, reps=reps) / 10
+        # Breakdown.
+        m = env._model(jnp.asarray(0.35), jnp.asarray(0.75))
+        phys = jax.jit(jax.vmap(lambda d: jax.lax.fori_loop(0, env.core.substeps, lambda _, x: mjx.step(m, x), d)))
+        t_phys = timeit(phys, state.pipeline_state, reps=reps)
+        ik = jax.jit(jax.vmap(lambda d, a: env.core.joint_targets(d.qpos[env.core.ids.arm_qpos_adr],
+                                                                  jnp.array([0.5, 0.2, 0.0]) + 0.01 * a)))
+        t_ik = timeit(ik, state.pipeline_state, act, reps=reps)
+        def rew(d, tgt):
+            v = env._view(d, tgt)
+            return task.evaluate_step(v, v, env.cfg.task, jnp).reward, task.observe(v, env.cfg.task, jnp)
+        t_rew = timeit(jax.jit(jax.vmap(rew)), state.pipeline_state, state.info["target"], reps=reps)
+        one = jax.jit(jax.vmap(lambda d: mjx.step(m, d)))
+        t_one = timeit(one, state.pipeline_state, reps=reps)
+        row = dict(envs=n, impl=impl, control_steps_per_s=n / dt, ms_per_control_step=dt * 1e3,
+                   physics_ms=t_phys * 1e3, one_physics_step_ms=t_one * 1e3, ik_ms=t_ik * 1e3,
+                   reward_obs_ms=t_rew * 1e3, compile_s=compile_s,
+                   device=str(jax.devices()[0].device_kind))
+        print(json.dumps(row), flush=True)
+        rows.append(row)
+    return rows
+
+
+def bench_cpu_mujoco(steps: int) -> dict:
+    from pushjax.config import EnvConfig
+    from pushjax.mujoco_env import MujocoPushEnv
+
+    env = MujocoPushEnv(EnvConfig())
+    rng = np.random.default_rng(0)
+    env.reset(jax.random.PRNGKey(0))
+    env.step(np.zeros(3))
+    t = time.perf_counter()
+    for i in range(steps):
+        _, done, _ = env.step(rng.uniform(-1, 1, 3))
+        if done:
+            env.reset(jax.random.PRNGKey(i))
+    dt = (time.perf_counter() - t) / steps
+    row = dict(envs=1, impl="C MuJoCo", control_steps_per_s=1 / dt, ms_per_control_step=dt * 1e3)
+    print(json.dumps(row), flush=True)
+    return row
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--envs", type=int, nargs="+", default=[64, 1024, 4096, 8192])
+    p.add_argument("--impl", default="jax", choices=("jax", "warp"))
+    p.add_argument("--reps", type=int, default=5)
+    p.add_argument("--cpu-mujoco", action="store_true", help="time the C MuJoCo path instead")
+    p.add_argument("--json", help="write the rows here")
+    a = p.parse_args()
+    rows = [bench_cpu_mujoco(2000)] if a.cpu_mujoco else bench_mjx(a.envs, a.impl, a.reps)
+    if a.json:
+        with open(a.json, "w") as f:
+            json.dump(rows, f, indent=2)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
