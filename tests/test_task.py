@@ -1,0 +1,128 @@
+"""Observation and reward on hand-built states, through real C MuJoCo contact sensors."""
+import math
+
+import jax.numpy as jnp
+import mujoco
+import numpy as np
+import pytest
+
+from pushjax import contact, task
+from pushjax.config import TaskConfig
+
+TARGET = np.array([0.5, -0.1])
+
+
+def view(pusher_xy=(0.5, 0.3), obj_xy=(0.5, 0.15), yaw=0.0, reading=None):
+    return task.TaskView(np.asarray(pusher_xy, float), np.asarray(yaw, float), np.asarray(obj_xy, float),
+                         TARGET, reading or contact.no_contact(np))
+
+
+def test_observation_is_eq4_in_order():
+    obs = task.observe(view((0.5, 0.3), (0.48, 0.15), 0.2), TaskConfig(), np)
+    d1, d2, theta, px, py, ex, ey = obs
+    assert obs.shape == (7,)
+    assert d1 == pytest.approx(math.hypot(0.02, 0.15)) and d2 == pytest.approx(math.hypot(0.02, 0.25))
+    assert (theta, px, py, ex, ey) == pytest.approx((0.2, 0.48, 0.15, 0.5, 0.3))
+
+
+def test_randomized_target_is_appended():
+    obs = task.observe(view(), TaskConfig(randomize_target=True), np)
+    assert obs.shape == (9,) and tuple(obs[7:]) == pytest.approx(tuple(TARGET))
+
+
+def sensor_reading(point_xy, normal_xy, fn=5.0, ft2=0.0):
+    """Contact-sensor data of one pusher/object contact (slot layout of pushjax.scene)."""
+    slot = np.zeros(13)
+    n = np.array([*normal_xy, 0.0])
+    slot[:4] = [1, fn, 0.0, ft2]
+    slot[4:7] = [*point_xy, 0.02]
+    slot[7:10] = n
+    slot[10:13] = [0, 0, 1]           # tangent: vertical; bitangent = n x t lies in the table plane
+    data = np.zeros(4 * 13)
+    data[:13] = slot
+    return contact.decode(data, [0], np)
+
+
+@pytest.mark.parametrize("offset,expect_d3", [(0.0, 0.0), (0.01, 0.01)])
+def test_push_through_centre_toward_target(offset, expect_d3):
+    # Block centre (0.5, 0.15), target (0.5, -0.1): pushing its +y face along -y.
+    v = view((0.5 + offset, 0.19), (0.5, 0.15), reading=sensor_reading((0.5 + offset, 0.175), (0.0, -1.0)))
+    g = task.contact_geometry(v, TaskConfig(), np)
+    assert bool(g.in_contact)
+    assert g.theta == pytest.approx(0.0, abs=1e-6)
+    assert g.d3 == pytest.approx(expect_d3, abs=1e-6)
+    r = task.contact_reward_terms(v, v, g, TaskConfig(), np)
+    assert sum(r.values()) == pytest.approx(-30 * expect_d3)
+
+
+def test_friction_turns_the_force_direction():
+    # Friction along the bitangent (n x t = (-1, 0, 0) here) tilts the total force: theta = atan(ft/fn).
+    v = view((0.5, 0.19), (0.5, 0.15), reading=sensor_reading((0.5, 0.175), (0.0, -1.0), fn=4.0, ft2=-1.0))
+    g = task.contact_geometry(v, TaskConfig(), np)
+    assert g.theta == pytest.approx(math.atan2(1.0, 4.0), abs=1e-6)
+
+
+def test_pushing_away_from_target_gives_theta_pi():
+    v = view((0.5, 0.11), (0.5, 0.15), reading=sensor_reading((0.5, 0.125), (0.0, 1.0)))
+    g = task.contact_geometry(v, TaskConfig(), np)
+    assert bool(g.in_contact) and g.theta == pytest.approx(math.pi, abs=1e-6)
+
+
+def test_real_contact_sensor_reads_the_push(c_env):
+    """The pusher pressed 2 mm into the block's +y face in C MuJoCo: sensed as contact with
+    a force into the block (-y); friction of the static solve tilts it somewhat."""
+    import jax
+    env = c_env
+    m, d, ids = env.model, env.data, env.core.ids
+    env.reset(jax.random.PRNGKey(0))
+    a = ids.object_qpos_adr
+    d.qpos[a:a + 7] = [0.5, 0.15, env.core.rest_height, 1, 0, 0, 0]
+    d.qpos[ids.arm_qpos_adr] = np.asarray(env._start_q(jnp.asarray([0.5, 0.187], jnp.float32)))
+    d.qvel[:] = 0
+    mujoco.mj_forward(m, d)
+    v = env.view()
+    g = task.contact_geometry(v, TaskConfig(), np)
+    assert bool(g.in_contact) and v.contact.force[1] < -1.0 and g.theta < 0.6
+
+
+def test_reach_term_when_not_in_contact():
+    v = view((0.5, 0.3), (0.5, 0.15))
+    g = task.contact_geometry(v, TaskConfig(), np)
+    r = task.contact_reward_terms(v, v, g, TaskConfig(), np)
+    assert not g.in_contact
+    assert r["reach"] == pytest.approx(math.exp(-0.15) - 2) and r["push_angle"] == 0 and r["push_lever"] == 0
+
+
+def test_baseline_sign():
+    before = view((0.5, 0.3), (0.5, 0.15))
+    closer = view((0.5, 0.29), (0.5, 0.14))
+    g = task.contact_geometry(closer, TaskConfig(), np)
+    assert sum(task.baseline_reward_terms(closer, before, g, TaskConfig(), np).values()) == 1.0
+    still = sum(task.baseline_reward_terms(before, before, g, TaskConfig(), np).values())
+    assert -2 < still < -1
+
+
+def test_numpy_and_jax_agree_on_the_reward():
+    v = view((0.51, 0.19), (0.5, 0.15), reading=sensor_reading((0.51, 0.175), (0.1, -1.0), ft2=-0.5))
+    vj = task.TaskView(*(jnp.asarray(x) for x in v[:4]), contact.ContactReading(*(jnp.asarray(x) for x in v.contact)))
+    rn = task.evaluate_step(v, v, TaskConfig(), np).reward
+    rj = task.evaluate_step(vj, vj, TaskConfig(), jnp).reward
+    assert float(rj) == pytest.approx(float(rn), abs=1e-4)
+
+
+def test_termination_causes():
+    cfg = TaskConfig()
+    assert bool(task.outcome(view(obj_xy=(0.5, -0.09)), cfg, np).success)
+    out = task.outcome(view(obj_xy=(0.9, 0.1)), cfg, np)
+    assert bool(out.failure) and not bool(out.success)
+    assert task.terminal_terms(out, cfg, np)["failure"] == cfg.failure_penalty
+    inside = task.outcome(view(), cfg, np)
+    assert not bool(inside.failure) and not bool(inside.success)
+
+
+def test_action_is_scaled_and_clipped_to_workspace():
+    cfg = TaskConfig()
+    t = task.ee_target(view((0.5, 0.3)), np.array([1.0, -1.0, 0.5]), cfg, np)
+    assert tuple(t) == pytest.approx((0.5 + cfg.max_dxy_m, 0.3 - cfg.max_dxy_m, 0.5 * cfg.max_dyaw_rad))
+    t = task.ee_target(view((0.695, 0.3)), np.array([5.0, 0, 0]), cfg, np)
+    assert t[0] == pytest.approx(cfg.ee_x_range_m[1])
