@@ -24,3 +24,24 @@ def mjx_env():
     from pushjax.mjx_env import PushEnv
 
     return PushEnv(EnvConfig(impl="auto"), max_worlds=4)
+
+
+@pytest.fixture(scope="session")
+def dummy_checkpoint(tmp_path_factory):
+    """An untrained checkpoint (random SAC policy, default TrainConfig): a valid directory
+    for anything that loads checkpoints, without training."""
+    import jax
+    import jax.numpy as jnp
+    from brax.training.acme import running_statistics, specs
+
+    from pushjax.config import SACConfig, TrainConfig
+    from pushjax.training import checkpoint
+    from pushjax.training.networks import make_networks
+
+    cfg = TrainConfig()
+    obs, act = cfg.env.task.observation_size, cfg.env.task.action_size
+    nets = make_networks(SACConfig(), obs, act)
+    params = nets.policy_network.init(jax.random.PRNGKey(0))
+    normalizer = running_statistics.init_state(specs.Array((obs,), jnp.float32))
+    return checkpoint.save(tmp_path_factory.mktemp("ckpt") / "dummy", cfg, (normalizer, params),
+                           env_steps=0, epoch=0)

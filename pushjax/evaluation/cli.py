@@ -1,0 +1,394 @@
+"""``eval.py``: evaluate policies on the training block and the unseen objects.
+
+Everything that can be wrong with the input (checkpoints, object files, names, options,
+output paths, OpenGL for --video) is checked before the first episode runs; any such
+problem is one line on stderr and exit code 2, and no JSON is written. The JSON report is
+written last, atomically (temporary file + rename), only when everything succeeded.
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import datetime
+import json
+import os
+import pathlib
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+
+from pushjax.config import BUILTIN_OBJECTS, TRAINING_OBJECT, UNSEEN_OBJECTS
+
+EXIT_USAGE = 2
+PROG = "eval.py"
+
+
+class UsageError(ValueError):
+    """Bad command-line input; the message is printed as one line."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line instead of usage + message
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see --help)\n")
+
+
+DESCRIPTION = f"""\
+Evaluate a pushing policy on the training object ({TRAINING_OBJECT}) and the unseen objects
+({', '.join(UNSEEN_OBJECTS)}), N episodes each with Table 1's randomization (object mass,
+friction, position, yaw; pusher start). Prints per object: success rate (object within the
+success radius, 2 cm), mean and median steps to success, mean final object-target distance,
+mean return. Writes figures (PNG) to --out and, with --json, a JSON report.
+
+Episode i of every object uses the key fold_in(PRNGKey(seed), i) on both backends, so
+mujoco and mjx play identical episodes."""
+
+EPILOG = """\
+examples:
+  eval.py --policy scripted
+  eval.py --checkpoint checkpoints/contact --json runs/contact.json
+  eval.py --compare checkpoints/contact checkpoints/baseline scripted --out runs/table2
+  eval.py --checkpoint CKPT --object-xml my_box.xml --objects block
+  eval.py --policy scripted --backend mjx --episodes 50
+  eval.py --policy scripted --objects block --video runs/block.mp4
+
+--video needs offscreen OpenGL: headless, MUJOCO_GL=osmesa is chosen when unset
+(apt-get install -y libosmesa6).
+exit codes: 0 ok, 2 bad input (one-line message on stderr)."""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog=PROG, description=DESCRIPTION, epilog=EPILOG,
+                formatter_class=argparse.RawDescriptionHelpFormatter)
+    who = p.add_argument_group("policy (exactly one)")
+    who.add_argument("--checkpoint", metavar="DIR", help="checkpoint directory (pushjax.training.checkpoint)")
+    who.add_argument("--policy", choices=["scripted"], help="the scripted reference pusher")
+    who.add_argument("--compare", nargs="+", metavar="CKPT",
+                     help="several checkpoint directories and/or 'scripted', side by side (paper Table 2 layout)")
+    what = p.add_argument_group("objects and episodes")
+    what.add_argument("--objects", nargs="+", metavar="NAME",
+                      help=f"built-in objects to evaluate (default: all of {', '.join(BUILTIN_OBJECTS)}; "
+                           "none when only --object-xml is given)")
+    what.add_argument("--object-xml", nargs="+", metavar="FILE", default=[],
+                      help="user object files (MJCF with one body named 'object' of box/convex-mesh geoms, "
+                           "like mjcf/objects/*.xml); named after the file")
+    what.add_argument("--randomize-physics", action="store_true",
+                      help="randomize mass and friction of --object-xml objects too (default: from the file)")
+    what.add_argument("--episodes", type=int, default=50, metavar="N", help="episodes per object (default 50)")
+    what.add_argument("--seed", type=int, default=0, help="episode i uses fold_in(PRNGKey(seed), i) (default 0)")
+    sim = p.add_argument_group("simulator")
+    sim.add_argument("--backend", choices=["mujoco", "mjx"], default="mujoco",
+                     help="mujoco: C MuJoCo, one episode at a time (default); mjx: all episodes of an "
+                          "object batched with vmap on MJX")
+    sim.add_argument("--impl", choices=["auto", "jax", "warp"], default="auto",
+                     help="MJX physics implementation for --backend mjx (default auto: warp if installed)")
+    out = p.add_argument_group("output")
+    out.add_argument("--out", metavar="DIR", help="figure directory (default runs/eval-<timestamp>)")
+    out.add_argument("--json", metavar="FILE", help="write the report as JSON (atomically, only on success)")
+    out.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    out.add_argument("--video", metavar="FILE.mp4",
+                     help="render episodes of the first object on C MuJoCo (camera 'overview') to an mp4")
+    out.add_argument("--video-episodes", type=int, default=3, metavar="K", help="episodes in the video (default 3)")
+    out.add_argument("--quiet", action="store_true", help="no progress bar")
+    return p
+
+
+@dataclass(frozen=True)
+class ObjectSpec:
+    name: str
+    xml: str | None = None          # user file; None for a built-in
+
+
+@dataclass
+class Method:
+    name: str
+    spec: str                       # "scripted" or the checkpoint path as given
+    policy: object
+    task: object                    # TaskConfig the policy runs in
+
+
+def _fail(msg: str) -> int:
+    print(f"{PROG}: error: {msg}", file=sys.stderr)
+    return EXIT_USAGE
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help (0) or a usage error (2, already printed)
+        return int(exc.code or 0)
+    from pushjax.config import ConfigError
+    from pushjax.scene import ObjectFileError
+    from pushjax.training.checkpoint import CheckpointError
+    from pushjax.evaluation.video import VideoError
+
+    try:
+        return run(args)
+    except (UsageError, CheckpointError, ObjectFileError, ConfigError, VideoError) as exc:
+        return _fail(_one_line(exc))
+    except OSError as exc:  # unwritable output paths and the like
+        return _fail(f"{exc.strerror or exc}: {exc.filename}" if getattr(exc, "filename", None) else _one_line(exc))
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted; nothing written", file=sys.stderr)
+        return 130
+
+
+def _one_line(exc: BaseException) -> str:
+    lines = str(exc).strip().splitlines()
+    return lines[0] if lines else type(exc).__name__
+
+
+# --- input checks ---------------------------------------------------------------------------
+
+def _policy_specs(args) -> list[str]:
+    given = [x for x in (args.checkpoint, args.policy, args.compare) if x]
+    if len(given) != 1:
+        raise UsageError("give exactly one of --checkpoint DIR, --policy scripted, --compare CKPT [CKPT ...]")
+    if args.compare:
+        return list(args.compare)
+    return [args.checkpoint or args.policy]
+
+
+def _object_specs(args) -> list[ObjectSpec]:
+    names = args.objects if args.objects is not None else ([] if args.object_xml else list(BUILTIN_OBJECTS))
+    out: list[ObjectSpec] = []
+    for n in names:
+        if n not in BUILTIN_OBJECTS:
+            raise UsageError(f"unknown object {n!r}: choose from {', '.join(BUILTIN_OBJECTS)} "
+                             "(or pass an object file with --object-xml)")
+        if any(o.name == n for o in out):
+            raise UsageError(f"object {n!r} given twice")
+        out.append(ObjectSpec(n))
+    from pushjax.scene import build_scene
+
+    for f in args.object_xml:
+        scene = build_scene(str(f))  # validates: raises ObjectFileError with a one-line message
+        name = scene.object_name
+        if any(o.name == name for o in out):
+            name = str(f)
+        out.append(ObjectSpec(name, str(f)))
+    if not out:
+        raise UsageError("no objects to evaluate")
+    return out
+
+
+def _load_methods(specs: list[str]) -> list[Method]:
+    from pushjax.config import TaskConfig
+    from pushjax.policy import load_policy
+
+    methods, seen = [], set()
+    for s in specs:
+        if s == "scripted":
+            task = TaskConfig()
+            pol = load_policy("scripted", task)
+            name = "scripted"
+        else:
+            pol = load_policy(s)                 # CheckpointError: missing / corrupt / unfit parameters
+            task = pol.config.env.task.validate()
+            pol.check_fits(task)                 # PolicyMismatchError: observation/action sizes
+            name = pathlib.Path(s).resolve().name or s
+        base, k = name, 2
+        while name in seen:
+            name, k = f"{base}#{k}", k + 1
+        seen.add(name)
+        methods.append(Method(name, s, pol, task))
+    return methods
+
+
+def _env_config(obj: ObjectSpec, task, randomize_physics: bool):
+    from pushjax.config import EnvConfig, RandomizationConfig
+
+    rand = RandomizationConfig(randomize_physics=True if obj.xml is None else randomize_physics)
+    if obj.xml is None:
+        return EnvConfig(object_name=obj.name, task=task, randomization=rand)
+    return EnvConfig(object_name=obj.name, object_xml=obj.xml, task=task, randomization=rand)
+
+
+def _writable_file(path: str, what: str) -> pathlib.Path:
+    p = pathlib.Path(path)
+    if p.is_dir():
+        raise UsageError(f"{what} {p} is a directory; give a file name")
+    parent = p.parent if str(p.parent) else pathlib.Path(".")
+    if not parent.is_dir():
+        raise UsageError(f"{what} {p}: directory {parent} does not exist")
+    if not os.access(parent, os.W_OK):
+        raise UsageError(f"{what} {p}: directory {parent} is not writable")
+    return p
+
+
+# --- the run --------------------------------------------------------------------------------
+
+def run(args) -> int:
+    t_start = time.perf_counter()
+    specs = _policy_specs(args)
+    if args.episodes < 1:
+        raise UsageError(f"--episodes must be >= 1, got {args.episodes}")
+    if args.video and args.video_episodes < 1:
+        raise UsageError(f"--video-episodes must be >= 1, got {args.video_episodes}")
+    json_path = _writable_file(args.json, "--json") if args.json else None
+    video_path = _writable_file(args.video, "--video") if args.video else None
+    if video_path is not None:
+        if video_path.suffix.lower() != ".mp4":
+            raise UsageError(f"--video {video_path}: the file name must end in .mp4")
+        from pushjax.evaluation.video import choose_gl_backend
+
+        choose_gl_backend()  # before mujoco is imported
+
+    from pushjax.evaluation import figures, runner as R
+
+    R.enable_compile_cache()
+    objects = _object_specs(args)
+    methods = _load_methods(specs)
+    if args.backend == "mjx":
+        from pushjax.mjx_env import resolve_impl
+        try:
+            physics = f"mjx-{resolve_impl(args.impl)}"
+        except (RuntimeError, ValueError) as exc:
+            raise UsageError(_one_line(exc)) from None
+        sim = R.MjxRunner(args.impl)
+    else:
+        physics = "mujoco"
+        sim = R.MujocoRunner()
+    out_dir = None
+    if not args.no_figures:
+        out_dir = pathlib.Path(args.out or f"runs/eval-{datetime.datetime.now():%Y%m%d-%H%M%S}")
+        out_dir.mkdir(parents=True, exist_ok=True)
+        if not os.access(out_dir, os.W_OK):
+            raise UsageError(f"--out {out_dir} is not writable")
+    if video_path is not None:
+        from pushjax.evaluation.video import check_rendering
+        from pushjax.scene import build_scene
+
+        check_rendering(build_scene(objects[0].xml or objects[0].name).model)
+
+    # Evaluate.
+    from tqdm import tqdm
+
+    total = len(methods) * len(objects) * args.episodes
+    bar = tqdm(total=total, unit="ep", desc="eval", disable=True if args.quiet else None, file=sys.stderr)
+    results: dict[str, list] = {}
+    try:
+        for m in methods:
+            results[m.name] = []
+            for obj in objects:
+                bar.set_postfix_str(f"{m.name}/{obj.name}")
+                cfg = _env_config(obj, m.task, args.randomize_physics)
+                results[m.name].append(sim.run(m.policy, cfg, args.seed, args.episodes, progress=bar,
+                                               object_name=obj.name))
+    finally:
+        bar.close()
+
+    summaries = {m: {r.object_name: R.summarize(r) for r in runs} for m, runs in results.items()}
+    print_report(methods, summaries, args.episodes, physics)
+
+    figure_paths = []
+    if out_dir is not None:
+        t = methods[0].task
+        figure_paths = figures.write_all(results, out_dir, max(m.task.max_steps for m in methods),
+                                         t.control_dt, t.success_radius_m)
+        print(f"figures: {', '.join(str(p) for p in figure_paths)}")
+
+    video = None
+    if video_path is not None:
+        from pushjax.evaluation.video import render_episodes
+
+        m, obj = methods[0], objects[0]
+        vr = sim if isinstance(sim, R.MujocoRunner) else R.MujocoRunner()
+        keys = R.mujoco_keys(args.seed, args.video_episodes)
+        video = render_episodes(vr, m.policy, _env_config(obj, m.task, args.randomize_physics), keys,
+                                video_path, fps=m.task.control_hz)
+        print(f"video: {video_path} ({video['episodes']} episodes of {m.name} on {obj.name}, {video['frames']} frames)")
+
+    if json_path is not None:
+        report = build_report(args, methods, summaries, physics, figure_paths, video,
+                              time.perf_counter() - t_start)
+        atomic_write_json(json_path, report)
+        print(f"json: {json_path}")
+    return 0
+
+
+# --- reporting ------------------------------------------------------------------------------
+
+def _fmt(v, spec: str) -> str:
+    return "-" if v is None else format(v, spec)
+
+
+def print_report(methods: list[Method], summaries: dict, episodes: int, physics: str) -> None:
+    for m in methods:
+        s = summaries[m.name]
+        radius = m.task.success_radius_m * 100
+        print(f"\n{m.name} ({m.spec}) on {physics}, {episodes} episodes per object")
+        head = (f"{'object':<12} {'success@' + format(radius, '.0f') + 'cm':>11} {'steps mean':>10} "
+                f"{'steps med':>9} {'final d2 [m]':>12} {'return':>9}")
+        print(head)
+        print("-" * len(head))
+        for obj, r in s.items():
+            print(f"{obj:<12} {r['success_rate']:>11.2f} {_fmt(r['mean_steps_success'], '.1f'):>10} "
+                  f"{_fmt(r['median_steps_success'], '.1f'):>9} {_fmt(r['final_distance_m_mean'], '.4f'):>12} "
+                  f"{r['mean_return']:>9.2f}")
+        bad = [f"{o}: {r['nonfinite']} non-finite" for o, r in s.items() if r["nonfinite"]]
+        if bad:
+            print("note: " + "; ".join(bad) + " (physics diverged; counted as no success)")
+    if len(methods) > 1:
+        objs = list(summaries[methods[0].name])
+        names = [m.name for m in methods]
+        w = max(9, *(len(n) for n in names))
+        print(f"\nSuccess rates, {episodes} episodes per object (paper Table 2 layout)")
+        head = f"{'Object':<12}" + "".join(f" {n:>{w}}" for n in names)
+        print(head)
+        print("-" * len(head))
+        for o in objs:
+            print(f"{o:<12}" + "".join(f" {summaries[n][o]['success_rate']:>{w}.2f}" for n in names))
+        print(f"\nMean steps to success")
+        print(head)
+        print("-" * len(head))
+        for o in objs:
+            print(f"{o:<12}" + "".join(f" {_fmt(summaries[n][o]['mean_steps_success'], '.1f'):>{w}}" for n in names))
+
+
+def _device() -> str:
+    import jax
+
+    d = jax.devices()[0]
+    return f"{jax.default_backend()}: {d.device_kind}"
+
+
+def build_report(args, methods: list[Method], summaries: dict, physics: str, figure_paths, video,
+                 wall_s: float) -> dict:
+    from pushjax.config import to_dict
+
+    common = {
+        "backend": args.backend,
+        "physics": physics,
+        "episodes_per_object": int(args.episodes),
+        "seed": int(args.seed),
+        "device": _device(),
+        "wall_time_s": round(wall_s, 2),
+        "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "figures": [str(p) for p in figure_paths],
+        "video": video,
+    }
+
+    def one(m: Method) -> dict:
+        return {"checkpoint": m.spec, "method": m.name, "task": to_dict(m.task), "objects": summaries[m.name]}
+
+    if len(methods) == 1:
+        return {**one(methods[0]), **common}
+    return {"checkpoint": ",".join(m.spec for m in methods), "checkpoints": [m.spec for m in methods],
+            "compare": True, **common, "methods": {m.name: one(m) for m in methods}}
+
+
+def atomic_write_json(path: pathlib.Path, data: dict) -> None:
+    fd, tmp = tempfile.mkstemp(dir=path.parent if str(path.parent) else ".", prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as f:
+            json.dump(data, f, indent=2, allow_nan=False)
+            f.write("\n")
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise

@@ -1,0 +1,167 @@
+"""eval.py: report schema, one-line errors with exit code 2, no partial JSON, backend parity.
+
+Most tests call ``main(argv)`` in-process (one jax import for the file); one runs eval.py as
+a subprocess to check the real exit code and stderr of the script.
+"""
+from __future__ import annotations
+
+import json
+import pathlib
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+from pushjax.evaluation.cli import main
+
+REPO = pathlib.Path(__file__).resolve().parent.parent
+OBJECT_KEYS = {"success_rate": float, "mean_return": float, "final_distance_m_mean": float}
+
+
+def _check_error(capsys, rc, json_path=None):
+    err = capsys.readouterr().err.strip()
+    assert rc == 2
+    assert "Traceback" not in err
+    assert len(err.splitlines()) == 1, err
+    assert err.startswith("eval.py: error:")
+    if json_path is not None:
+        assert not json_path.exists()
+        assert not list(json_path.parent.glob(f".{json_path.name}*")), "temporary JSON left behind"
+    return err
+
+
+def test_scripted_report_schema(tmp_path, capsys):
+    out, js = tmp_path / "figs", tmp_path / "r.json"
+    rc = main(["--policy", "scripted", "--objects", "block", "--episodes", "2", "--out", str(out),
+               "--json", str(js), "--quiet"])
+    assert rc == 0
+    rep = json.loads(js.read_text())
+    assert rep["checkpoint"] == "scripted" and rep["backend"] == "mujoco" and rep["episodes_per_object"] == 2
+    block = rep["objects"]["block"]
+    for key, typ in OBJECT_KEYS.items():
+        assert isinstance(block[key], typ), key
+    for key in ("mean_steps_success", "median_steps_success"):
+        assert block[key] is None or isinstance(block[key], float)
+    assert block["success_rate"] == 1.0  # the scripted pusher solves the block
+    assert 0.0 <= block["final_distance_m_mean"] < 0.02
+    assert len(block["per_episode"]) == 2
+    for png in ("success.png", "steps_histogram.png", "trace_scripted.png"):
+        assert (out / png).stat().st_size > 1000
+    assert "block" in capsys.readouterr().out
+
+
+def test_checkpoint_runs_with_its_task(dummy_checkpoint, tmp_path):
+    """The task settings come from the checkpoint: here a 5-step limit."""
+    ck = _edit_meta(dummy_checkpoint, tmp_path / "ck", max_steps=5)
+    js = tmp_path / "r.json"
+    rc = main(["--checkpoint", str(ck), "--objects", "circle", "--episodes", "2",
+               "--no-figures", "--json", str(js), "--quiet"])
+    assert rc == 0
+    rep = json.loads(js.read_text())
+    assert rep["checkpoint"] == str(ck) and set(rep["objects"]) == {"circle"}
+    assert rep["task"]["max_steps"] == 5
+    assert all(e["steps"] <= 5 for e in rep["objects"]["circle"]["per_episode"])
+
+
+def test_missing_checkpoint_subprocess(tmp_path):
+    js = tmp_path / "r.json"
+    p = subprocess.run([sys.executable, str(REPO / "eval.py"), "--checkpoint", str(tmp_path / "nope"),
+                        "--json", str(js)], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 2
+    assert "Traceback" not in p.stderr
+    assert p.stderr.strip().splitlines() == [f"eval.py: error: checkpoint {tmp_path / 'nope'} does not exist"]
+    assert not js.exists()
+
+
+def _edit_meta(src: pathlib.Path, dst: pathlib.Path, **changes) -> pathlib.Path:
+    shutil.copytree(src, dst)
+    meta = json.loads((dst / "checkpoint.json").read_text())
+    for k, v in changes.items():
+        if k in ("randomize_target", "max_steps"):
+            meta["config"]["env"]["task"][k] = v
+        else:
+            meta[k] = v
+    (dst / "checkpoint.json").write_text(json.dumps(meta))
+    return dst
+
+
+@pytest.mark.parametrize("case", ["corrupt", "action_size", "observation_size"])
+def test_bad_checkpoint(case, dummy_checkpoint, tmp_path, capsys):
+    if case == "corrupt":
+        ck = shutil.copytree(dummy_checkpoint, tmp_path / "ck")
+        (ck / "policy.pkl").write_bytes(b"\x80\x04truncated")
+    elif case == "action_size":
+        ck = _edit_meta(dummy_checkpoint, tmp_path / "ck", action_size=4)
+    else:
+        ck = _edit_meta(dummy_checkpoint, tmp_path / "ck", observation_size=9, randomize_target=True)
+    js = tmp_path / "r.json"
+    err = _check_error(capsys, main(["--checkpoint", str(ck), "--episodes", "1", "--json", str(js)]), js)
+    assert str(ck) in err
+
+
+BAD_OBJECTS = {
+    "cylinder": ('<mujoco><worldbody><body name="object"><geom name="can" type="cylinder" size="0.03 0.02" '
+                 'mass="0.3"/></body></worldbody></mujoco>', ["cylinder", "can", "mesh"]),
+    "no_body": ('<mujoco><worldbody><body name="thing"><geom type="box" size="0.03 0.02 0.02"/></body>'
+                '</worldbody></mujoco>', ["no body named 'object'"]),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_OBJECTS))
+def test_bad_object_file(case, tmp_path, capsys):
+    xml, words = BAD_OBJECTS[case]
+    f = tmp_path / f"{case}.xml"
+    f.write_text(xml)
+    js = tmp_path / "r.json"
+    err = _check_error(capsys, main(["--policy", "scripted", "--object-xml", str(f), "--json", str(js)]), js)
+    for w in words:
+        assert w in err
+
+
+def test_unknown_object_name(tmp_path, capsys):
+    js = tmp_path / "r.json"
+    err = _check_error(capsys, main(["--policy", "scripted", "--objects", "donut", "--json", str(js)]), js)
+    assert "donut" in err and "triangle" in err
+
+
+def test_no_partial_json_when_a_late_step_fails(tmp_path, capsys, monkeypatch):
+    """A failure after the episodes ran (here: writing figures) leaves no JSON behind."""
+    from pushjax.evaluation import figures
+
+    def broken(*a, **k):
+        raise PermissionError(13, "Permission denied", str(tmp_path / "figs" / "success.png"))
+
+    monkeypatch.setattr(figures, "write_all", broken)
+    js = tmp_path / "r.json"
+    _check_error(capsys, main(["--policy", "scripted", "--objects", "block", "--episodes", "1",
+                               "--out", str(tmp_path / "figs"), "--json", str(js), "--quiet"]), js)
+
+
+def test_mjx_matches_mujoco(tmp_path):
+    """Same two episodes (same Table 1 draws) on C MuJoCo (float64) and MJX-Warp (float32).
+
+    Both succeed. The trajectories agree to < 1 mm until the pusher meets the object and then
+    drift apart (contact in float32 vs float64 with different solvers), so the step of success
+    can differ by a few steps. Success ends the episode on the first step with d2 < 2 cm, so the
+    final distance is 2 cm minus part of one control step's push; the scripted pusher moves the
+    object ~6 mm per step there (C MuJoCo, 50 episodes: mean 6.2 mm, max 12.9 mm). Observed
+    differences: 2.6 mm and 3.9 mm (steps 63 vs 59, 50 vs 53). Tolerance: 6 mm, one typical step.
+    """
+    pytest.importorskip("warp")
+    reports = {}
+    for backend in ("mujoco", "mjx"):
+        js = tmp_path / f"{backend}.json"
+        argv = ["--policy", "scripted", "--objects", "block", "--episodes", "2", "--backend", backend,
+                "--no-figures", "--json", str(js), "--quiet"]
+        if backend == "mjx":
+            argv += ["--impl", "warp"]
+        assert main(argv) == 0
+        reports[backend] = json.loads(js.read_text())
+    assert reports["mjx"]["physics"] == "mjx-warp"
+    a = reports["mujoco"]["objects"]["block"]["per_episode"]
+    b = reports["mjx"]["objects"]["block"]["per_episode"]
+    for ea, eb in zip(a, b):
+        assert ea["success"] and eb["success"]
+        assert abs(ea["final_distance_m"] - eb["final_distance_m"]) < 0.006, (ea, eb)
+        assert abs(ea["steps"] - eb["steps"]) <= 10, (ea, eb)
