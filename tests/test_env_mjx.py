@@ -1,0 +1,78 @@
+"""The MJX environment: per-episode randomization, MJX vs C MuJoCo parity, truncation,
+non-finite recovery. Uses the CPU MJX backend (warp where installed)."""
+import dataclasses
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from pushjax.config import EnvConfig, RandomizationConfig, TaskConfig
+from pushjax.mujoco_env import MujocoPushEnv
+from pushjax.randomization import draw_episode
+from pushjax.scripted import scripted_action
+from pushjax.wrappers import wrap_for_training
+
+
+def test_randomized_values_stay_in_table1_ranges():
+    r, t = RandomizationConfig(), TaskConfig()
+    keys = jax.random.split(jax.random.PRNGKey(0), 2000)
+    p = jax.vmap(lambda k: draw_episode(k, r, t, 0.35, 0.75))(keys)
+    assert float(p.mass.min()) >= 0.2 and float(p.mass.max()) <= 0.5
+    assert float(p.friction.min()) >= 0.5 and float(p.friction.max()) <= 1.0
+    assert float(p.object_xy[:, 0].min()) >= 0.45 and float(p.object_xy[:, 0].max()) <= 0.55
+    assert float(p.object_xy[:, 1].min()) >= 0.10 and float(p.object_xy[:, 1].max()) <= 0.20
+    assert float(jnp.abs(p.object_yaw).max()) <= 0.15
+    assert float(p.mass.std()) > 0.05  # actually spread over the range
+
+
+@pytest.fixture(scope="module")
+def wrapped(mjx_env):
+    env = wrap_for_training(mjx_env, episode_length=3)
+    return env, jax.jit(env.reset), jax.jit(env.step)
+
+
+def test_each_episode_draws_new_parameters(wrapped):
+    env, reset, step = wrapped
+    s = reset(jax.random.split(jax.random.PRNGKey(1), 2))
+    masses, xys, truncs = [np.asarray(s.info["mass"])], [np.asarray(s.obs[:, 3:5])], []
+    for _ in range(3 * 3):  # three episodes of 3 steps
+        s = step(s, jnp.zeros((2, 3)))
+        truncs.append(np.asarray(s.info["truncation"]))
+        if float(s.done[0]):
+            masses.append(np.asarray(s.info["mass"]))
+            xys.append(np.asarray(s.obs[:, 3:5]))
+    masses = np.array(masses)
+    assert len(masses) >= 3
+    assert len(np.unique(np.round(masses[:, 0], 6))) == len(masses)  # new draw every episode
+    assert np.array(truncs).sum() >= 2  # truncation is flagged for the learner
+
+
+def test_nonfinite_state_is_reset_and_counted(wrapped):
+    env, reset, step = wrapped
+    s = reset(jax.random.split(jax.random.PRNGKey(2), 2))
+    d = s.pipeline_state
+    s = s.replace(pipeline_state=d.replace(qvel=d.qvel.at[0].set(jnp.nan)))
+    s = step(s, jnp.zeros((2, 3)))
+    assert float(s.metrics["nonfinite"][0]) == 1.0 and float(s.done[0]) == 1.0
+    assert float(s.reward[0]) == 0.0
+    assert np.all(np.isfinite(np.asarray(s.obs))) and np.all(np.isfinite(np.asarray(s.pipeline_state.qpos)))
+    s = step(s, jnp.zeros((2, 3)))
+    assert np.all(np.isfinite(np.asarray(s.obs)))
+
+
+def test_mjx_and_c_mujoco_agree_over_a_short_horizon(mjx_env):
+    cfg = mjx_env.cfg
+    c = MujocoPushEnv(cfg, core=mjx_env.core)
+    key = jax.random.PRNGKey(3)
+    reset, step = jax.jit(mjx_env.reset), jax.jit(mjx_env.step)
+    s = reset(key)
+    obs_c = c.reset(jax.random.split(key)[1])
+    target = np.asarray(cfg.task.target_xy_m)
+    np.testing.assert_allclose(np.asarray(s.obs), obs_c, atol=1e-4)
+    for _ in range(12):
+        a = scripted_action(obs_c, target, cfg.task, np)
+        s = step(s, jnp.asarray(a, jnp.float32))
+        obs_c, _, info = c.step(a)
+    # Pusher and object positions (m) and yaw agree to a few mm after 0.6 s with contact.
+    np.testing.assert_allclose(np.asarray(s.obs), obs_c, atol=4e-3)

@@ -1,0 +1,48 @@
+"""JAX IK: exact forward kinematics, and joint targets that the position servos hold within
+5 mm of the commanded pusher pose under gravity (C MuJoCo physics)."""
+import jax
+import jax.numpy as jnp
+import mujoco
+import numpy as np
+import pytest
+
+from pushjax.ik import PandaKinematics
+
+
+def test_fk_matches_mujoco(c_env):
+    m, ids = c_env.model, c_env.core.ids
+    d = mujoco.MjData(m)
+    q = np.array([0.1, -0.5, 0.2, -2.0, 0.1, 1.8, 0.7])
+    d.qpos[ids.arm_qpos_adr] = q
+    mujoco.mj_forward(m, d)
+    p, R = jax.jit(c_env.core.kin.fk)(jnp.asarray(q))
+    assert np.allclose(p, d.site_xpos[ids.pusher_site], atol=1e-5)
+    assert np.allclose(np.asarray(R).ravel(), d.site_xmat[ids.pusher_site], atol=1e-5)
+
+
+@pytest.mark.parametrize("target", [(0.5, 0.30, 0.0), (0.45, 0.1, 0.4), (0.65, -0.2, -0.5), (0.35, 0.35, 1.0)])
+def test_servos_hold_ik_targets_within_5mm(c_env, target):
+    env = c_env
+    m, ids, core = env.model, env.core.ids, env.core
+    d = mujoco.MjData(m)
+    q0 = jnp.asarray(core.q_home)
+    ee = jnp.asarray(target, jnp.float32)
+    q = q0
+    for _ in range(20):  # walk there in control-step-sized IK calls, as the env does
+        q = env._ik(q, ee)
+    d.qpos[ids.arm_qpos_adr] = core.q_home
+    d.ctrl[ids.arm_ctrl] = np.asarray(q)
+    for _ in range(400):  # 2 s
+        mujoco.mj_step(m, d)
+    pos_err = np.linalg.norm(d.site_xpos[ids.pusher_site] - np.array([target[0], target[1], core.task_cfg.pusher_height_m]))
+    assert pos_err < 0.005
+    R = d.site_xmat[ids.pusher_site].reshape(3, 3)
+    assert R[2, 2] == pytest.approx(-1.0, abs=1e-2)  # pointing down: roll, pitch held
+    assert np.arctan2(R[1, 0], R[0, 0]) == pytest.approx(target[2], abs=0.03)  # wrist servo sag ~1 deg
+
+
+def test_ik_error_for_a_model_without_pusher():
+    from pushjax.ik import IKError
+    m = mujoco.MjModel.from_xml_string("<mujoco><worldbody><body><joint name='joint1'/><geom size='.1'/></body></worldbody></mujoco>")
+    with pytest.raises(IKError):
+        PandaKinematics.from_model(m)
