@@ -165,3 +165,49 @@ def test_mjx_matches_mujoco(tmp_path):
         assert ea["success"] and eb["success"]
         assert abs(ea["final_distance_m"] - eb["final_distance_m"]) < 0.006, (ea, eb)
         assert abs(ea["steps"] - eb["steps"]) <= 10, (ea, eb)
+
+
+def test_compare_table(dummy_checkpoint, tmp_path, capsys):
+    js, out = tmp_path / "r.json", tmp_path / "figs"
+    rc = main(["--compare", "scripted", str(dummy_checkpoint), "--objects", "square", "--episodes", "1",
+               "--out", str(out), "--json", str(js), "--quiet"])
+    assert rc == 0
+    rep = json.loads(js.read_text())
+    assert rep["checkpoints"] == ["scripted", str(dummy_checkpoint)]
+    assert set(rep["methods"]) == {"scripted", "dummy"}
+    assert rep["methods"]["scripted"]["objects"]["square"]["success_rate"] == 1.0
+    assert "paper Table 2 layout" in capsys.readouterr().out
+    assert (out / "success.png").stat().st_size > 1000
+
+
+def test_video(tmp_path):
+    from pushjax.evaluation.video import osmesa_available
+
+    if not osmesa_available():
+        pytest.skip("needs libosmesa6")
+    v = tmp_path / "v.mp4"
+    assert main(["--policy", "scripted", "--objects", "block", "--episodes", "1", "--video", str(v),
+                 "--video-episodes", "1", "--no-figures", "--quiet"]) == 0
+    cv2 = pytest.importorskip("cv2")
+    cap = cv2.VideoCapture(str(v))
+    assert cap.get(cv2.CAP_PROP_FRAME_COUNT) > 20
+    ok, frame = cap.read()
+    assert ok and frame.shape == (360, 480, 3) and frame.std() > 5
+
+
+def test_video_without_osmesa_is_one_line(tmp_path):
+    """No OSMesa library (simulated by hiding it from ctypes): one line saying what to install."""
+    shim = tmp_path / "shim"
+    shim.mkdir()
+    (shim / "sitecustomize.py").write_text(
+        "import ctypes.util\n_f = ctypes.util.find_library\n"
+        "ctypes.util.find_library = lambda n: None if 'OSMesa' in n else _f(n)\n")
+    env = {k: v for k, v in __import__("os").environ.items() if k not in ("MUJOCO_GL", "DISPLAY")}
+    env["PYTHONPATH"] = str(shim)
+    js = tmp_path / "r.json"
+    p = subprocess.run([sys.executable, str(REPO / "eval.py"), "--policy", "scripted", "--video",
+                        str(tmp_path / "v.mp4"), "--json", str(js)], capture_output=True, text=True,
+                       env=env, timeout=120)
+    assert p.returncode == 2 and "Traceback" not in p.stderr
+    assert len(p.stderr.strip().splitlines()) == 1 and "libosmesa6" in p.stderr
+    assert not js.exists()

@@ -118,10 +118,15 @@ def main(argv: list[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # --help (0) or a usage error (2, already printed)
         return int(exc.code or 0)
+    from pushjax.evaluation.video import VideoError, check_gl_env, choose_gl_backend
+
+    try:  # MuJoCo reads MUJOCO_GL when imported: decide before anything imports it
+        choose_gl_backend() if args.video else check_gl_env()
+    except VideoError as exc:
+        return _fail(_one_line(exc))
     from pushjax.config import ConfigError
     from pushjax.scene import ObjectFileError
     from pushjax.training.checkpoint import CheckpointError
-    from pushjax.evaluation.video import VideoError
 
     try:
         return run(args)
@@ -210,8 +215,9 @@ def _writable_file(path: str, what: str) -> pathlib.Path:
     if p.is_dir():
         raise UsageError(f"{what} {p} is a directory; give a file name")
     parent = p.parent if str(p.parent) else pathlib.Path(".")
-    if not parent.is_dir():
-        raise UsageError(f"{what} {p}: directory {parent} does not exist")
+    if parent.exists() and not parent.is_dir():
+        raise UsageError(f"{what} {p}: {parent} is not a directory")
+    parent.mkdir(parents=True, exist_ok=True)
     if not os.access(parent, os.W_OK):
         raise UsageError(f"{what} {p}: directory {parent} is not writable")
     return p
@@ -231,9 +237,6 @@ def run(args) -> int:
     if video_path is not None:
         if video_path.suffix.lower() != ".mp4":
             raise UsageError(f"--video {video_path}: the file name must end in .mp4")
-        from pushjax.evaluation.video import choose_gl_backend
-
-        choose_gl_backend()  # before mujoco is imported
 
     from pushjax.evaluation import figures, runner as R
 

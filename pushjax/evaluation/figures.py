@@ -42,11 +42,11 @@ def success_bars(methods: Mapping[str, Sequence[ObjectRun]], path: pathlib.Path,
             ax.text(b.get_x() + b.get_width() / 2, v + 0.01, f"{v:.2f}", ha="center", va="bottom", fontsize=7)
     n = len(next(iter(methods.values()))[0].episodes)
     ax.set_xticks(x, objects)
-    ax.set_ylim(0, 1.12)
+    ax.set_ylim(0, 1.3 if len(names) > 1 else 1.12)
     ax.set_ylabel(f"success rate ({radius_m * 100:.0f} cm)")
     ax.set_title(f"Success per object ({n} episodes each)")
     if len(names) > 1:
-        ax.legend(fontsize=8, loc="lower right")
+        ax.legend(fontsize=8, loc="upper center", ncol=min(len(names), 4), frameon=False)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)

@@ -14,6 +14,7 @@ from __future__ import annotations
 import os
 import pathlib
 import sys
+import warnings
 
 CAMERA = "overview"
 WIDTH, HEIGHT = 480, 360
@@ -25,13 +26,35 @@ class VideoError(RuntimeError):
     """Rendering or writing the video is impossible here; the message says what to install."""
 
 
+def osmesa_available() -> bool:
+    """Whether PyOpenGL will find the OSMesa library (``libOSMesa.so``, package libosmesa6)."""
+    import ctypes.util
+
+    return ctypes.util.find_library("OSMesa") is not None
+
+
+def check_gl_env() -> None:
+    """With ``MUJOCO_GL=osmesa`` but no OSMesa library, ``import mujoco`` itself fails deep in
+    PyOpenGL (AttributeError); say what to install instead."""
+    if os.environ.get("MUJOCO_GL", "").strip().lower() == "osmesa" and "mujoco" not in sys.modules \
+            and not osmesa_available():
+        raise VideoError("MUJOCO_GL=osmesa but the OSMesa library is not installed: "
+                         "apt-get install -y libosmesa6 (or unset MUJOCO_GL / use MUJOCO_GL=egl)")
+
+
 def choose_gl_backend() -> str:
-    """Set ``MUJOCO_GL=osmesa`` on a display-less Linux unless the user chose a backend."""
+    """Set ``MUJOCO_GL=osmesa`` on a display-less Linux unless the user chose a backend.
+
+    Raises VideoError when offscreen rendering cannot work (no OSMesa library)."""
     if "MUJOCO_GL" not in os.environ and sys.platform.startswith("linux") and not os.environ.get("DISPLAY") \
             and not os.environ.get("WAYLAND_DISPLAY"):
         if "mujoco" in sys.modules:
             return os.environ.get("MUJOCO_GL", "")  # too late to choose; keep what mujoco took
+        if not osmesa_available():
+            raise VideoError("--video on a machine without a display needs OSMesa: apt-get install -y "
+                             "libosmesa6 (then MUJOCO_GL=osmesa is used), or set MUJOCO_GL=egl with a GPU driver")
         os.environ["MUJOCO_GL"] = "osmesa"
+    check_gl_env()
     return os.environ.get("MUJOCO_GL", "")
 
 
@@ -45,7 +68,9 @@ def make_renderer(model, width: int = WIDTH, height: int = HEIGHT):
     import mujoco
 
     try:
-        r = mujoco.Renderer(model, height=height, width=width)
+        with warnings.catch_warnings():  # GLFW warns per failed call; the error below says it all
+            warnings.simplefilter("ignore")
+            r = mujoco.Renderer(model, height=height, width=width)
     except Exception as exc:  # ImportError / OSError / RuntimeError / mujoco.FatalError from GL setup
         gl = os.environ.get("MUJOCO_GL", "(unset)")
         raise VideoError(f"cannot render video (MUJOCO_GL={gl}: {_one_line(exc)}); {INSTALL_HINT}") from None
