@@ -48,6 +48,7 @@ class MujocoPushEnv:
         self._start_q = jax.jit(self.core.start_q)
         self._ik = jax.jit(self.core.joint_targets)
         self.params: randomization.EpisodeParams | None = None
+        self._last_view: task.TaskView | None = None
         self.steps = 0
 
     @property
@@ -58,6 +59,13 @@ class MujocoPushEnv:
         f = randomization.object_physics(self._nominal_fields, self.core.ids, mass, friction, np)
         for name, value in f._asdict().items():
             getattr(self.model, name)[:] = value
+
+    def refresh(self) -> np.ndarray:
+        """Recompute derived quantities after editing ``data`` by hand; returns the observation.
+        (``step`` reuses the view cached by the previous ``reset``/``step``.)"""
+        mujoco.mj_forward(self.model, self.data)
+        self._last_view = self.view()
+        return task.observe(self._last_view, self.cfg.task, np)
 
     def view(self) -> task.TaskView:
         reading = contact.decode(self.data.sensordata, self._sensor_adr, np)
@@ -75,18 +83,20 @@ class MujocoPushEnv:
         self.data.mocap_pos[self.core.ids.target_mocap] = [*params.target_xy, 0.0]
         mujoco.mj_forward(self.model, self.data)
         self.steps = 0
-        return task.observe(self.view(), self.cfg.task, np)
+        self._last_view = self.view()
+        return task.observe(self._last_view, self.cfg.task, np)
 
     def step(self, action) -> tuple[np.ndarray, bool, StepInfo]:
-        prev = self.view()
+        prev = self._last_view
         ee = task.ee_target(prev, np.asarray(action, np.float64), self.cfg.task, np)
         q_now = self.data.qpos[self.core.ids.arm_qpos_adr]
-        q_cmd = np.asarray(self._ik(jnp.asarray(q_now, jnp.float32), jnp.asarray(ee, jnp.float32)))
+        # numpy straight into the jitted IK: a jnp.asarray per argument costs ~0.3 ms here.
+        q_cmd = np.asarray(self._ik(q_now.astype(np.float32), ee.astype(np.float32)))
         self.data.ctrl[self.core.ids.arm_ctrl] = q_cmd
         for _ in range(self.core.substeps):
             mujoco.mj_step(self.model, self.data)
         self.steps += 1
-        view = self.view()
+        view = self._last_view = self.view()
         res = task.evaluate_step(view, prev, self.cfg.task, np)
         obs = task.observe(view, self.cfg.task, np)
         finite = bool(np.all(np.isfinite(self.data.qpos)) and np.all(np.isfinite(obs)))

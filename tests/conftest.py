@@ -2,9 +2,14 @@
 solves the home IK and (for MJX) compiles kernels, which dominates test time."""
 from __future__ import annotations
 
+import ctypes.util
 import os
 
-os.environ.setdefault("MUJOCO_GL", "osmesa")
+# Offscreen rendering (videos, camera images) through OSMesa where it is installed
+# (apt-get install libosmesa6). Setting MUJOCO_GL=osmesa without the library breaks
+# `import mujoco`, so only set it when the library is there.
+if "MUJOCO_GL" not in os.environ and ctypes.util.find_library("OSMesa"):
+    os.environ["MUJOCO_GL"] = "osmesa"
 
 import pytest  # noqa: E402
 

@@ -1,0 +1,84 @@
+"""Training: a tiny Brax SAC run end to end, fixed vs learned alpha, resume, CLI errors."""
+import json
+import math
+import pickle
+
+import numpy as np
+import pytest
+
+from pushjax.config import EnvConfig, SACConfig, TaskConfig, TrainConfig
+
+TINY_TASK = TaskConfig(max_steps=10)
+
+
+def tiny(alpha, total_steps, epochs=1):
+    return TrainConfig(env=EnvConfig(task=TINY_TASK), num_envs=4, total_steps=total_steps, epochs=epochs,
+                       eval_episodes=2, seed=0,
+                       sac=SACConfig(batch_size=16, min_replay_size=16, hidden_sizes=(16, 16), alpha=alpha,
+                                     replay_buffer_size=2000))
+
+
+@pytest.fixture(scope="module")
+def fixed_run(tmp_path_factory):
+    from pushjax.training import sac
+    d = tmp_path_factory.mktemp("fixed")
+    res = sac.train(tiny(0.2, 120), d, quiet=True)
+    return d, res
+
+
+def test_smoke_run_writes_a_loadable_checkpoint(fixed_run):
+    from pushjax.policy import load_policy
+    d, res = fixed_run
+    assert res.env_steps >= 120 and (d / "metrics.jsonl").is_file()
+    rec = json.loads((d / "metrics.jsonl").read_text().splitlines()[-1])
+    assert 0.0 <= rec["success_rate"] <= 1.0 and rec["mean_episode_length"] > 0
+    pol = load_policy(d / "final", TINY_TASK)
+    a = pol.act(np.zeros(7, np.float32))
+    assert a.shape == (3,) and np.all(np.abs(a) <= 1.0)
+
+
+def test_fixed_alpha_stays_fixed(fixed_run):
+    d, _ = fixed_run
+    state = pickle.loads((d / "last" / "learner_state.pkl").read_bytes())
+    assert float(np.exp(state.alpha_params)) == pytest.approx(0.2, rel=1e-6)
+
+
+def test_resume_continues_the_step_counter_and_auto_alpha_moves(fixed_run, tmp_path):
+    from pushjax.training import checkpoint as ckpt
+    from pushjax.training import sac
+    d, res = fixed_run
+    start = ckpt.read_meta(d / "last")["env_steps"]
+    res2 = sac.train(tiny(None, 240, epochs=2), tmp_path, resume_dir=d, quiet=True)
+    meta = ckpt.read_meta(tmp_path / "last")
+    assert meta["env_steps"] > start and res2.env_steps > start
+    state = pickle.loads((tmp_path / "last" / "learner_state.pkl").read_bytes())
+    assert not math.isclose(float(np.exp(state.alpha_params)), 0.2, rel_tol=1e-6)  # learned alpha moved
+
+
+@pytest.mark.parametrize("argv,msg", [
+    (["--num-envs", "0"], "must be >= 1"),
+    (["--reward", "shaped"], "invalid choice"),
+    (["--alpha", "lots"], "--alpha takes a number"),
+])
+def test_invalid_options_give_one_line_errors(capsys, argv, msg):
+    import train
+    with pytest.raises(SystemExit) as e:
+        train.main(argv)
+    assert e.value.code == 2
+    err = capsys.readouterr().err
+    assert msg in err and "Traceback" not in err
+
+
+def test_unreadable_resume_directory(capsys, tmp_path):
+    import train
+    assert train.main(["--resume", str(tmp_path / "missing")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "does not exist" in err[0]
+
+
+def test_checkpoint_with_another_observation_size_is_rejected(fixed_run):
+    from pushjax.policy import load_policy
+    from pushjax.training.checkpoint import CheckpointError
+    d, _ = fixed_run
+    with pytest.raises(CheckpointError, match="observations of size 7"):
+        load_policy(d / "final", TaskConfig(randomize_target=True))
