@@ -87,6 +87,8 @@ def train(cfg: TrainConfig, run_dir: str | pathlib.Path, *, resume_dir: str | pa
         records.append(rec)
         logger.log(rec)
         if recorder.training_state is not None:
+            if devices > 1:
+                rec["devices_in_sync"] = replicas_identical(recorder.training_state)
             state = recorder.unreplicated()
             params = (state.normalizer_params, state.policy_params)
             extra = {"success_rate": rec["success_rate"], "devices": devices}
@@ -124,6 +126,16 @@ def train(cfg: TrainConfig, run_dir: str | pathlib.Path, *, resume_dir: str | pa
               epoch=final.get("epoch", 0), extra={"success_rate": final.get("success_rate"), "devices": devices})
     return TrainResult(run_dir, float(final.get("success_rate", float("nan"))), int(final.get("env_steps", 0)),
                        logger.elapsed(), tuple(records))
+
+
+def replicas_identical(replicated_state) -> bool:
+    """True when every device holds bit-identical parameters (data-parallel SAC keeps them so
+    by averaging gradients across devices)."""
+    import numpy as np  # noqa: PLC0415
+
+    leaves = jax.tree.leaves((replicated_state.policy_params, replicated_state.q_params,
+                              replicated_state.target_q_params, replicated_state.alpha_params))
+    return all(bool(np.all(np.asarray(x) == np.asarray(x)[0:1])) for x in leaves)
 
 
 def with_overrides(cfg: TrainConfig, **kw) -> TrainConfig:
