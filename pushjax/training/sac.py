@@ -84,6 +84,9 @@ def train(cfg: TrainConfig, run_dir: str | pathlib.Path, *, resume_dir: str | pa
         epoch_counter[0] += 1
         rec = epoch_record(step, metrics, logger.elapsed(), epoch_counter[0])
         rec["devices"] = devices
+        stats = jax.local_devices()[0].memory_stats() or {}
+        if "peak_bytes_in_use" in stats:
+            rec["peak_device_mem_gb"] = round(stats["peak_bytes_in_use"] / 2**30, 3)
         records.append(rec)
         logger.log(rec)
         if recorder.training_state is not None:
