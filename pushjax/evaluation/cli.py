@@ -14,10 +14,10 @@ import json
 import os
 import pathlib
 import sys
-import tempfile
 import time
 from dataclasses import dataclass
 
+from pushjax.atomic import atomic_write_json
 from pushjax.config import BUILTIN_OBJECTS, TRAINING_OBJECT, UNSEEN_OBJECTS
 
 EXIT_USAGE = 2
@@ -380,18 +380,3 @@ def build_report(args, methods: list[Method], summaries: dict, physics: str, fig
         return {**one(methods[0]), **common}
     return {"checkpoint": ",".join(m.spec for m in methods), "checkpoints": [m.spec for m in methods],
             "compare": True, **common, "methods": {m.name: one(m) for m in methods}}
-
-
-def atomic_write_json(path: pathlib.Path, data: dict) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent if str(path.parent) else ".", prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as f:
-            json.dump(data, f, indent=2, allow_nan=False)
-            f.write("\n")
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise

@@ -20,13 +20,13 @@ import os
 import pathlib
 import pickle
 import platform
-import tempfile
 from dataclasses import dataclass
 from typing import Any
 
 import jax
 import numpy as np
 
+from pushjax.atomic import atomic_write
 from pushjax.config import TrainConfig, to_dict, train_config_from_dict
 from pushjax.task import observation_names
 
@@ -53,20 +53,6 @@ def package_versions() -> dict:
     return out
 
 
-def _atomic_write(path: pathlib.Path, data: bytes) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 def to_numpy(tree: Any) -> Any:
     return jax.tree.map(np.asarray, jax.device_get(tree))
 
@@ -76,9 +62,9 @@ def save(directory: str | os.PathLike, cfg: TrainConfig, policy_params: Any, *,
     """Write a checkpoint directory; ``policy_params`` = (normalizer_params, policy_params)."""
     d = pathlib.Path(directory)
     d.mkdir(parents=True, exist_ok=True)
-    _atomic_write(d / POLICY, pickle.dumps(to_numpy(policy_params)))
+    atomic_write(d / POLICY, pickle.dumps(to_numpy(policy_params)))
     if learner_state is not None:
-        _atomic_write(d / LEARNER, pickle.dumps(to_numpy(learner_state)))
+        atomic_write(d / LEARNER, pickle.dumps(to_numpy(learner_state)))
     meta = {
         "format": FORMAT, "version": VERSION,
         "config": to_dict(cfg),
@@ -92,7 +78,7 @@ def save(directory: str | os.PathLike, cfg: TrainConfig, policy_params: Any, *,
         "versions": package_versions(),
         **(extra or {}),
     }
-    _atomic_write(d / META, json.dumps(meta, indent=2).encode())
+    atomic_write(d / META, json.dumps(meta, indent=2).encode())
     return d
 
 
