@@ -14,6 +14,10 @@ import json
 import sys
 import time
 
+import pathlib
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent.parent))
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -29,7 +33,7 @@ def timeit(fn, *args, reps=10):
     return (time.perf_counter() - t) / reps
 
 
-def bench_mjx(n_envs: list[int], impl: str, reps: int) -> list[dict]:
+def bench_mjx(n_envs: list[int], impl: str, reps: int, breakdown_at: int) -> list[dict]:
     from mujoco import mjx
     from pushjax import task
     from pushjax.config import EnvConfig
@@ -54,7 +58,13 @@ def bench_mjx(n_envs: list[int], impl: str, reps: int) -> list[dict]:
 
         run = jax.jit(run)
         dt = timeit(run, state, act, reps=reps) / 10
-        # Breakdown.
+        row = dict(envs=n, impl=impl, control_steps_per_s=n / dt, ms_per_control_step=dt * 1e3,
+                   compile_s=compile_s, device=str(jax.devices()[0].device_kind))
+        if n != breakdown_at:
+            print(json.dumps(row), flush=True)
+            rows.append(row)
+            continue
+        # Breakdown (one batch size: each piece compiles separately).
         m = env._model(jnp.asarray(0.35), jnp.asarray(0.75))
         phys = jax.jit(jax.vmap(lambda d: jax.lax.fori_loop(0, env.core.substeps, lambda _, x: mjx.step(m, x), d)))
         t_phys = timeit(phys, state.pipeline_state, reps=reps)
@@ -67,10 +77,8 @@ def bench_mjx(n_envs: list[int], impl: str, reps: int) -> list[dict]:
         t_rew = timeit(jax.jit(jax.vmap(rew)), state.pipeline_state, state.info["target"], reps=reps)
         one = jax.jit(jax.vmap(lambda d: mjx.step(m, d)))
         t_one = timeit(one, state.pipeline_state, reps=reps)
-        row = dict(envs=n, impl=impl, control_steps_per_s=n / dt, ms_per_control_step=dt * 1e3,
-                   physics_ms=t_phys * 1e3, one_physics_step_ms=t_one * 1e3, ik_ms=t_ik * 1e3,
-                   reward_obs_ms=t_rew * 1e3, compile_s=compile_s,
-                   device=str(jax.devices()[0].device_kind))
+        row.update(physics_ms=t_phys * 1e3, one_physics_step_ms=t_one * 1e3, ik_ms=t_ik * 1e3,
+                   reward_obs_ms=t_rew * 1e3)
         print(json.dumps(row), flush=True)
         rows.append(row)
     return rows
@@ -100,10 +108,11 @@ def main() -> int:
     p.add_argument("--envs", type=int, nargs="+", default=[64, 1024, 4096, 8192])
     p.add_argument("--impl", default="jax", choices=("jax", "warp"))
     p.add_argument("--reps", type=int, default=5)
+    p.add_argument("--breakdown-at", type=int, default=4096, help="batch size for the time breakdown")
     p.add_argument("--cpu-mujoco", action="store_true", help="time the C MuJoCo path instead")
     p.add_argument("--json", help="write the rows here")
     a = p.parse_args()
-    rows = [bench_cpu_mujoco(2000)] if a.cpu_mujoco else bench_mjx(a.envs, a.impl, a.reps)
+    rows = [bench_cpu_mujoco(2000)] if a.cpu_mujoco else bench_mjx(a.envs, a.impl, a.reps, a.breakdown_at)
     if a.json:
         with open(a.json, "w") as f:
             json.dump(rows, f, indent=2)
