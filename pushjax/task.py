@@ -38,10 +38,12 @@ def view_from_data(data, ids, target_xy, task: TaskConfig, contact: ContactReadi
     """Build the view from an ``mujoco.MjData`` or ``mjx.Data`` (same field names)."""
     site = ids.pusher_site
     xmat = xp.reshape(data.site_xmat[site], (3, 3))
+    # Copies: numpy slices of MjData are views that the next mj_step would overwrite, which
+    # made the previous step's view alias the current one (Eq. 7 never saw progress).
     return TaskView(
-        pusher_xy=data.site_xpos[site, :2],
+        pusher_xy=xp.array(data.site_xpos[site, :2]),
         pusher_yaw=yaw_from_xmat(xmat, xp) - task.neutral_yaw_rad,
-        object_xy=data.xipos[ids.object_body, :2],
+        object_xy=xp.array(data.xipos[ids.object_body, :2]),
         target_xy=target_xy,
         contact=contact,
     )

@@ -126,3 +126,21 @@ def test_action_is_scaled_and_clipped_to_workspace():
     assert tuple(t) == pytest.approx((0.5 + cfg.max_dxy_m, 0.3 - cfg.max_dxy_m, 0.5 * cfg.max_dyaw_rad))
     t = task.ee_target(view((0.695, 0.3)), np.array([5.0, 0, 0]), cfg, np)
     assert t[0] == pytest.approx(cfg.ee_x_range_m[1])
+
+
+def test_c_mujoco_baseline_reward_sees_progress():
+    """Regression: the previous step's view must not alias MjData (Eq. 7's 'closer' test)."""
+    import dataclasses
+    import jax
+    from pushjax.config import EnvConfig
+    from pushjax.mujoco_env import MujocoPushEnv
+    from pushjax.scripted import scripted_action
+    cfg = EnvConfig(task=dataclasses.replace(TaskConfig(), reward="baseline"))
+    env = MujocoPushEnv(cfg)
+    obs, progress = env.reset(jax.random.PRNGKey(0)), 0.0
+    for _ in range(60):
+        obs, done, info = env.step(scripted_action(obs, np.asarray(cfg.task.target_xy_m), cfg.task, np))
+        progress += info.terms["progress"]
+        if done:
+            break
+    assert progress >= 5
