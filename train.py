@@ -24,8 +24,9 @@ PRESETS = {
     # Paper settings (no overrides).
     "paper": {},
     # GPU: many environments, larger batches and several updates per step. See BENCHMARKS.md.
-    "fast": dict(num_envs=1024, total_steps=2_000_000, epochs=20, batch_size=1024, grad_updates_per_step=4,
-                 learning_rate=1e-3, min_replay_size=8192, hidden_sizes=(256, 256)),
+    # success_bonus: Eq. 6 pays ~0 for leaning on the object, as much as for pushing it; see README.
+    "fast": dict(num_envs=1024, total_steps=2_000_000, epochs=20, batch_size=1024, grad_updates_per_step=16,
+                 learning_rate=1e-3, min_replay_size=8192, hidden_sizes=(256, 256), success_bonus=50.0),
     # CPU: finishes in a few minutes on 2 cores (Warp backend); proves the pipeline, not the result.
     "smoke": dict(num_envs=16, total_steps=4_000, epochs=2, eval_episodes=8, batch_size=64,
                   grad_updates_per_step=1, min_replay_size=256, hidden_sizes=(64, 64)),
@@ -93,6 +94,8 @@ def parser() -> argparse.ArgumentParser:
     t = p.add_argument_group("task choices (the paper is silent; see README)")
     t.add_argument("--failure-penalty", type=float, help="reward when the object leaves the workspace (-200)")
     t.add_argument("--max-steps", type=_positive_int, help="step limit per episode (100 = 5 s)")
+    t.add_argument("--success-bonus", type=float,
+                   help="reward on the step that reaches the target (paper: none, 0; fast preset: see README)")
     t.add_argument("--impl", choices=("auto", "jax", "warp"), default="auto",
                    help="MJX physics backend (auto: warp if installed, else jax)")
     p.add_argument("--devices", type=_positive_int, help="local devices to use (default: all)")
@@ -120,8 +123,9 @@ def build_config(args):
     )
     task = dataclasses.replace(
         task_d, reward=args.reward,
-        failure_penalty=args.failure_penalty if args.failure_penalty is not None else task_d.failure_penalty,
-        max_steps=args.max_steps or task_d.max_steps)
+        failure_penalty=pick(args.failure_penalty, "failure_penalty", task_d.failure_penalty),
+        success_bonus=pick(args.success_bonus, "success_bonus", task_d.success_bonus),
+        max_steps=pick(args.max_steps, "max_steps", task_d.max_steps))
     env = EnvConfig(object_name=args.object, impl=args.impl, task=task)
     return TrainConfig(
         env=env, sac=sac,

@@ -1,22 +1,50 @@
 #!/usr/bin/env bash
 # Training runs on the GPU device, packed into one tarball under $OUT (the device tool returns at
-# most 8 files). Usage: bash bench/gpu_suite.sh NAME:SECONDS:"train.py args" [...]
-# Each run: timeout SECONDS python3 train.py ARGS --out /tmp/runs/NAME --impl jax
+# most 8 files). Usage: [PARALLEL=1] bash bench/gpu_suite.sh NAME:DELAY:SECONDS:"train.py args" [...]
+# Each run: sleep DELAY; timeout SECONDS python3 train.py ARGS --out /tmp/runs/NAME --impl jax
+# PARALLEL=1 starts the runs side by side on the one GPU (after their DELAY): their compiles
+# overlap the others' training, but their steps/s are not solo figures. Runs share a persistent
+# XLA compilation cache, so a run whose configuration differs only in --seed skips compiling
+# once the first has compiled (start it with a DELAY).
 set -u
 mkdir -p /tmp/runs
-for spec in "$@"; do
-  name=${spec%%:*}; rest=${spec#*:}; secs=${rest%%:*}; args=${rest#*:}
-  echo "=== $name ($secs s): $args" | tee -a $OUT/suite.log
-  start=$(date +%s)
-  timeout "$secs" python3 train.py $args --impl jax --quiet --out /tmp/runs/$name > /tmp/runs/$name.log 2>&1
-  echo "rc=$? wall=$(( $(date +%s) - start ))s" | tee -a $OUT/suite.log
-  grep -v "^WARNING\|warp" /tmp/runs/$name.log | tail -3 | tee -a $OUT/suite.log
+export JAX_COMPILATION_CACHE_DIR=/tmp/jaxcache JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS=1
+OUT=${OUT:-/tmp/out}; mkdir -p "$OUT"
+summary() {
+  name=$1
+  grep -v "^WARNING\|warp" /tmp/runs/$name.log | tail -4 | tee -a $OUT/suite.log
   python3 - "$name" <<'PY' | tee -a $OUT/suite.log
 import json, sys
-for line in open(f"/tmp/runs/{sys.argv[1]}/metrics.jsonl"):
+try:
+    lines = open(f"/tmp/runs/{sys.argv[1]}/metrics.jsonl").read().splitlines()
+except OSError:
+    lines = []
+for line in lines:
     r = json.loads(line)
     print(f"  epoch {r['epoch']:>3} steps {r['env_steps']:>9} wall {r['wall_s']:>7.1f}s sps {r['sps']:>9.0f} success {r['success_rate']:.2f} return {r['mean_return']:.1f} final_d2 {r['final_distance_m']:.3f}")
 PY
+}
+( while true; do nvidia-smi --query-gpu=utilization.gpu,memory.used --format=csv,noheader >> $OUT/smi.log 2>/dev/null; sleep 10; done ) &
+smi=$!
+names=()
+for spec in "$@"; do
+  name=${spec%%:*}; rest=${spec#*:}; delay=${rest%%:*}; rest=${rest#*:}; secs=${rest%%:*}; args=${rest#*:}
+  names+=("$name")
+  echo "=== $name (after $delay s, $secs s): $args" | tee -a $OUT/suite.log
+  if [ "${PARALLEL:-0}" = 1 ]; then
+    ( sleep "$delay"; timeout "$secs" python3 train.py $args --impl jax --quiet \
+      --out /tmp/runs/$name > /tmp/runs/$name.log 2>&1 ) &
+  else
+    sleep "$delay"; start=$(date +%s)
+    timeout "$secs" python3 train.py $args --impl jax --quiet --out /tmp/runs/$name > /tmp/runs/$name.log 2>&1
+    echo "rc=$? wall=$(( $(date +%s) - start ))s" | tee -a $OUT/suite.log
+    summary "$name"
+  fi
 done
+if [ "${PARALLEL:-0}" = 1 ]; then
+  wait $(jobs -p | grep -v "^$smi\$")
+  for name in "${names[@]}"; do echo "=== $name" | tee -a $OUT/suite.log; summary "$name"; done
+fi
+kill $smi 2>/dev/null
 nvidia-smi --query-gpu=name,memory.used,memory.total --format=csv | tee -a $OUT/suite.log
 cd /tmp/runs && tar czf $OUT/runs.tar.gz --exclude='learner_state.pkl' --exclude='tensorboard' . && ls -la $OUT

@@ -162,7 +162,10 @@ class PushEnv(Env):
                       ctrl=d.ctrl.at[ids.arm_ctrl].set(q_arm),
                       mocap_pos=d.mocap_pos.at[ids.target_mocap].set(
                           jnp.concatenate([params.target_xy, jnp.zeros(1)])))
-        d = mjx.forward(self._model(params.mass, params.friction), d)
+        # Kinematics only (positions, frames, sites): the observation needs nothing else, the start
+        # is never in contact (sensordata stays zero = no contact), and the first mjx.step runs the
+        # full forward pass anyway. mjx.forward here doubled the reset's compile time.
+        d = mjx.kinematics(self._model(params.mass, params.friction), d)
         view = self._view(d, params.target_xy)
         obs = task.observe(view, self.cfg.task, jnp)
         zero = jnp.zeros(())

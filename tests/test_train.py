@@ -82,3 +82,12 @@ def test_checkpoint_with_another_observation_size_is_rejected(fixed_run):
     d, _ = fixed_run
     with pytest.raises(CheckpointError, match="observations of size 7"):
         load_policy(d / "final", TaskConfig(randomize_target=True))
+
+
+def test_task_options_and_presets_reach_the_config():
+    import train
+
+    cfg = train.build_config(train.parser().parse_args(["--success-bonus", "25", "--max-steps", "80"]))
+    assert cfg.env.task.success_bonus == 25.0 and cfg.env.task.max_steps == 80
+    default = train.build_config(train.parser().parse_args([]))
+    assert default.env.task.success_bonus == 0.0  # the paper has no success reward
