@@ -24,9 +24,11 @@ PRESETS = {
     # Paper settings (no overrides).
     "paper": {},
     # GPU: many environments, larger batches and several updates per step. See BENCHMARKS.md.
-    # success_bonus: Eq. 6 pays ~0 for leaning on the object, as much as for pushing it; see README.
+    # success_bonus, progress shaping: Eq. 6 pays ~0 for leaning on the object, as much as for
+    # pushing it, so nothing but the rare success tells the learner to move it; see README.
     "fast": dict(num_envs=1024, total_steps=2_000_000, epochs=20, batch_size=1024, grad_updates_per_step=16,
-                 learning_rate=1e-3, min_replay_size=8192, hidden_sizes=(256, 256), success_bonus=50.0),
+                 learning_rate=1e-3, min_replay_size=8192, hidden_sizes=(256, 256), success_bonus=50.0,
+                 progress_shaping_per_m=30.0),
     # CPU: finishes in a few minutes on 2 cores (Warp backend); proves the pipeline, not the result.
     "smoke": dict(num_envs=16, total_steps=4_000, epochs=2, eval_episodes=8, batch_size=64,
                   grad_updates_per_step=1, min_replay_size=256, hidden_sizes=(64, 64)),
@@ -94,6 +96,9 @@ def parser() -> argparse.ArgumentParser:
     t = p.add_argument_group("task choices (the paper is silent; see README)")
     t.add_argument("--failure-penalty", type=float, help="reward when the object leaves the workspace (-200)")
     t.add_argument("--max-steps", type=_positive_int, help="step limit per episode (100 = 5 s)")
+    t.add_argument("--progress-shaping", type=float, metavar="K",
+                   help="potential-based progress term K*(d2_prev - gamma*d2), reward per metre "
+                        "(paper: none, 0; fast preset: 30). Leaves the optimal policy unchanged")
     t.add_argument("--success-bonus", type=float,
                    help="reward on the step that reaches the target (paper: none, 0; fast preset: see README)")
     t.add_argument("--impl", choices=("auto", "jax", "warp"), default="auto",
@@ -125,6 +130,8 @@ def build_config(args):
         task_d, reward=args.reward,
         failure_penalty=pick(args.failure_penalty, "failure_penalty", task_d.failure_penalty),
         success_bonus=pick(args.success_bonus, "success_bonus", task_d.success_bonus),
+        progress_shaping_per_m=pick(args.progress_shaping, "progress_shaping_per_m", task_d.progress_shaping_per_m),
+        shaping_discount=sac.discount,
         max_steps=pick(args.max_steps, "max_steps", task_d.max_steps))
     env = EnvConfig(object_name=args.object, impl=args.impl, task=task)
     return TrainConfig(

@@ -99,6 +99,13 @@ class TaskConfig:
     # forever. Ablation in BENCHMARKS.md.
     failure_penalty: float = -200.0
     success_bonus: float = 0.0               # the paper has none
+    # Potential-based progress shaping (Ng et al., 1999), our addition, off by default:
+    # + k * (d2_prev - gamma * d2) per step with Phi(s) = -k * d2 and Phi(terminal) = 0.
+    # It leaves the optimal policy of the paper's reward unchanged and gives the learner a
+    # dense signal for moving the object toward the target, which Eq. 6 lacks (leaning on the
+    # object scores as well as pushing it). k in reward per metre; gamma must be SAC's discount.
+    progress_shaping_per_m: float = 0.0
+    shaping_discount: float = 0.99
     # Contact decoding: a sensor slot counts as touching above this normal force, N.
     contact_force_threshold_n: float = 1e-3
     # IK (JAX damped least squares).
@@ -124,6 +131,8 @@ class TaskConfig:
             raise ConfigError(f"unknown reward {self.reward!r}; choose one of {', '.join(RewardNames)}")
         if self.max_steps < 1:
             raise ConfigError(f"max_steps must be >= 1, got {self.max_steps}")
+        if self.progress_shaping_per_m < 0:
+            raise ConfigError(f"progress shaping must be >= 0, got {self.progress_shaping_per_m}")
         for name in ("max_dxy_m", "max_dyaw_rad", "success_radius_m", "control_hz"):
             if getattr(self, name) <= 0:
                 raise ConfigError(f"{name} must be > 0, got {getattr(self, name)}")
@@ -183,6 +192,10 @@ class TrainConfig:
             raise ConfigError("batch size and gradient updates per step must be >= 1")
         if self.sac.alpha is not None and self.sac.alpha < 0:
             raise ConfigError(f"--alpha must be >= 0 or 'auto', got {self.sac.alpha}")
+        task = self.env.task
+        if task.progress_shaping_per_m and abs(task.shaping_discount - self.sac.discount) > 1e-12:
+            raise ConfigError(f"shaping_discount ({task.shaping_discount}) must equal the SAC discount "
+                              f"({self.sac.discount}) for the shaping to leave the optimal policy unchanged")
         return self
 
 

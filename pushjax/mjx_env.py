@@ -56,7 +56,8 @@ def resolve_impl(impl: str) -> str:
 
 def metric_names(cfg: EnvConfig) -> tuple[str, ...]:
     terms = {"contact": ("push_angle", "push_lever", "reach"), "baseline": ("progress", "reach")}[cfg.task.reward]
-    return tuple(f"reward/{t}" for t in terms + ("failure", "success")) + (
+    terms += ("failure", "success") + (("shaping",) if cfg.task.progress_shaping_per_m else ())
+    return tuple(f"reward/{t}" for t in terms) + (
         "theta", "d3", "contact", "d1", "d2", "final_d2", "success", "failure", "nonfinite")
 
 

@@ -174,6 +174,17 @@ def terminal_terms(out: Outcome, task: TaskConfig, xp) -> dict:
     }
 
 
+def shaping_terms(view: TaskView, prev_view: TaskView, out: Outcome, task: TaskConfig, xp) -> dict:
+    """Potential-based progress term k * (d2_prev - gamma * d2), with d2 -> 0 at a termination
+    (Phi(terminal) = 0). Empty when ``progress_shaping_per_m`` is 0 (the paper)."""
+    if task.progress_shaping_per_m == 0:
+        return {}
+    d2_prev = xp.linalg.norm(prev_view.target_xy - prev_view.object_xy)
+    terminal = out.success | out.failure
+    phi_next = xp.where(terminal, xp.zeros(()), out.d2)
+    return {"shaping": task.progress_shaping_per_m * (d2_prev - task.shaping_discount * phi_next)}
+
+
 class StepResult(NamedTuple):
     reward: object
     terms: dict
@@ -187,6 +198,7 @@ def evaluate_step(view: TaskView, prev_view: TaskView, task: TaskConfig, xp) -> 
     out = outcome(view, task, xp)
     terms = dict(REWARDS[task.reward](view, prev_view, geom, task, xp))
     terms.update(terminal_terms(out, task, xp))
+    terms.update(shaping_terms(view, prev_view, out, task, xp))
     reward = sum(terms.values())
     return StepResult(reward=reward, terms=terms, geometry=geom, outcome=out)
 

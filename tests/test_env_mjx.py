@@ -76,3 +76,20 @@ def test_mjx_and_c_mujoco_agree_over_a_short_horizon(mjx_env):
         obs_c, _, info = c.step(a)
     # Pusher and object positions (m) and yaw agree to a few mm after 0.6 s with contact.
     np.testing.assert_allclose(np.asarray(s.obs), obs_c, atol=4e-3)
+
+
+def test_shaping_term_is_logged_in_a_wrapped_rollout():
+    """Every reward term must be in the reset's metrics too (Brax scans need one structure)."""
+    import dataclasses
+
+    from pushjax.config import EnvConfig, TaskConfig
+    from pushjax.mjx_env import PushEnv
+    from pushjax.wrappers import wrap_for_training
+
+    cfg = EnvConfig(task=dataclasses.replace(TaskConfig(), progress_shaping_per_m=30.0, max_steps=3))
+    env = wrap_for_training(PushEnv(cfg, max_worlds=2), episode_length=3)
+    s = jax.jit(env.reset)(jax.random.split(jax.random.PRNGKey(0), 2))
+    step = jax.jit(env.step)
+    for _ in range(2):
+        s = step(s, jnp.tile(jnp.array([0.0, -1.0, 0.0]), (2, 1)))
+    assert "reward/shaping" in s.metrics and np.all(np.isfinite(s.metrics["reward/shaping"]))

@@ -144,3 +144,22 @@ def test_c_mujoco_baseline_reward_sees_progress():
         if done:
             break
     assert progress >= 5
+
+
+def test_progress_shaping_is_potential_based():
+    cfg = TaskConfig(progress_shaping_per_m=30.0, shaping_discount=0.99)
+    before, after = view(obj_xy=(0.5, 0.15)), view(obj_xy=(0.5, 0.14))   # d2 0.25 -> 0.24
+    terms = task.evaluate_step(after, before, cfg, np).terms
+    assert terms["shaping"] == pytest.approx(30.0 * (0.25 - 0.99 * 0.24))
+    # At a termination the next potential is zero: success 1.5 cm from the target.
+    done = task.evaluate_step(view(obj_xy=(0.5, -0.085)), view(obj_xy=(0.5, -0.07)), cfg, np).terms
+    assert done["shaping"] == pytest.approx(30.0 * 0.03)
+    assert "shaping" not in task.evaluate_step(after, before, TaskConfig(), np).terms  # paper: off
+
+
+def test_shaping_discount_must_match_sac():
+    from pushjax.config import ConfigError, EnvConfig, SACConfig, TrainConfig
+
+    task_cfg = TaskConfig(progress_shaping_per_m=30.0, shaping_discount=0.9)
+    with pytest.raises(ConfigError, match="discount"):
+        TrainConfig(env=EnvConfig(task=task_cfg), sac=SACConfig(discount=0.99)).validate()
