@@ -52,3 +52,40 @@ def no_contact(xp) -> ContactReading:
     """A reading with no contact (for perception-only callers, e.g. the real robot)."""
     z = xp.zeros(3)
     return ContactReading(force=z, point=z, normal_force=xp.zeros(()))
+
+
+# --- Over a control step ---------------------------------------------------------------------
+# A 20 Hz control step runs 10 physics substeps. A pusher moving at up to 0.4 m/s hits the
+# object, the object slides ahead and the pusher catches up: sampled at the last substep alone,
+# contact flickers (a scripted push read "no contact" on about half of its pushing steps, so
+# Eq. 6 paid the reaching term for them). The reward therefore reads the contact *over the
+# step*: the mean force and normal force over all substeps, and the normal-force-weighted
+# mean contact point. "In contact" = touching in any substep.
+
+class ContactSum(NamedTuple):
+    """Running sums over substeps (same units as ContactReading, times substeps)."""
+
+    force: object          # (3,) N, sum of per-substep total forces
+    weighted_point: object  # (3,) N m, sum of normal force x contact point
+    normal_force: object   # () N, sum of per-substep total normal forces
+    count: object          # () substeps summed
+
+
+def empty_sum(xp) -> ContactSum:
+    z = xp.zeros(3)
+    return ContactSum(force=z, weighted_point=z, normal_force=xp.zeros(()), count=xp.zeros(()))
+
+
+def add(acc: ContactSum, reading: ContactReading) -> ContactSum:
+    return ContactSum(force=acc.force + reading.force,
+                      weighted_point=acc.weighted_point + reading.normal_force * reading.point,
+                      normal_force=acc.normal_force + reading.normal_force,
+                      count=acc.count + 1)
+
+
+def step_mean(acc: ContactSum, xp) -> ContactReading:
+    """The control step's contact reading: mean force and normal force, weighted mean point."""
+    n = xp.maximum(acc.count, 1)
+    return ContactReading(force=acc.force / n,
+                          point=acc.weighted_point / xp.maximum(acc.normal_force, 1e-9),
+                          normal_force=acc.normal_force / n)

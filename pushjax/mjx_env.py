@@ -149,9 +149,19 @@ class PushEnv(Env):
                                  njmax=WARP_NJMAX)
         return mjx.make_data(self.mx)
 
-    def _view(self, d, target_xy):
-        reading = contact.decode(d.sensordata, self._sensor_adr, jnp)
+    def _view(self, d, target_xy, reading=None):
+        if reading is None:
+            reading = contact.decode(d.sensordata, self._sensor_adr, jnp)
         return task.view_from_data(d, self.core.ids, target_xy, self.cfg.task, reading, jnp)
+
+    def _substeps(self, m, d):
+        """Physics substeps of one control step, with the contact reading over all of them."""
+        def body(_, carry):
+            x, acc = carry
+            x = mjx.step(m, x)
+            return x, contact.add(acc, contact.decode(x.sensordata, self._sensor_adr, jnp))
+        d, acc = jax.lax.fori_loop(0, self.core.substeps, body, (d, contact.empty_sum(jnp)))
+        return d, contact.step_mean(acc, jnp)
 
     def reset(self, rng: jax.Array) -> State:
         rng, key = jax.random.split(rng)
@@ -186,8 +196,8 @@ class PushEnv(Env):
         q_cmd = self.core.joint_targets(q_now, ee)
         d = d0.replace(ctrl=d0.ctrl.at[self.core.ids.arm_ctrl].set(q_cmd))
         m = self._model(info["mass"], info["friction"])
-        d = jax.lax.fori_loop(0, self.core.substeps, lambda _, x: mjx.step(m, x), d)
-        view = self._view(d, target_xy)
+        d, reading = self._substeps(m, d)
+        view = self._view(d, target_xy, reading)
         res = task.evaluate_step(view, prev, self.cfg.task, jnp)
         obs = task.observe(view, self.cfg.task, jnp)
 

@@ -67,8 +67,10 @@ class MujocoPushEnv:
         self._last_view = self.view()
         return task.observe(self._last_view, self.cfg.task, np)
 
-    def view(self) -> task.TaskView:
-        reading = contact.decode(self.data.sensordata, self._sensor_adr, np)
+    def view(self, reading: contact.ContactReading | None = None) -> task.TaskView:
+        """The task's view of the current state; ``reading`` defaults to the last substep's."""
+        if reading is None:
+            reading = contact.decode(self.data.sensordata, self._sensor_adr, np)
         return task.view_from_data(self.data, self.core.ids, np.asarray(self.params.target_xy),
                                    self.cfg.task, reading, np)
 
@@ -93,10 +95,12 @@ class MujocoPushEnv:
         # numpy straight into the jitted IK: a jnp.asarray per argument costs ~0.3 ms here.
         q_cmd = np.asarray(self._ik(q_now.astype(np.float32), ee.astype(np.float32)))
         self.data.ctrl[self.core.ids.arm_ctrl] = q_cmd
-        for _ in range(self.core.substeps):
+        acc = contact.empty_sum(np)
+        for _ in range(self.core.substeps):  # contact read over the whole step (pushjax.contact)
             mujoco.mj_step(self.model, self.data)
+            acc = contact.add(acc, contact.decode(self.data.sensordata, self._sensor_adr, np))
         self.steps += 1
-        view = self._last_view = self.view()
+        view = self._last_view = self.view(contact.step_mean(acc, np))
         res = task.evaluate_step(view, prev, self.cfg.task, np)
         obs = task.observe(view, self.cfg.task, np)
         finite = bool(np.all(np.isfinite(self.data.qpos)) and np.all(np.isfinite(obs)))

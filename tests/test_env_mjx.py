@@ -93,3 +93,22 @@ def test_shaping_term_is_logged_in_a_wrapped_rollout():
     for _ in range(2):
         s = step(s, jnp.tile(jnp.array([0.0, -1.0, 0.0]), (2, 1)))
     assert "reward/shaping" in s.metrics and np.all(np.isfinite(s.metrics["reward/shaping"]))
+
+
+def test_a_scripted_push_reads_as_contact_on_c_mujoco():
+    """The reward's contact is read over the whole control step: while the scripted pusher moves
+    the object, (nearly) every step counts as in contact (a last-substep reading flickered)."""
+    from pushjax.policy import load_policy
+
+    env, pol = MujocoPushEnv(EnvConfig()), load_policy("scripted")
+    obs = env.reset(jax.random.PRNGKey(0))
+    pushing = touching = 0
+    for _ in range(100):
+        d2_before = obs[1]
+        obs, done, info = env.step(np.asarray(pol.act(obs, env.params.target_xy)))
+        if d2_before - obs[1] > 0.005:  # the object moved >= 5 mm toward the target this step
+            pushing += 1
+            touching += info.contact
+        if done:
+            break
+    assert pushing >= 10 and touching >= 0.9 * pushing
