@@ -211,3 +211,28 @@ def test_video_without_osmesa_is_one_line(tmp_path):
     assert p.returncode == 2 and "Traceback" not in p.stderr
     assert len(p.stderr.strip().splitlines()) == 1 and "libosmesa6" in p.stderr
     assert not js.exists()
+
+
+def test_shipped_contact_checkpoint_pushes_the_block():
+    """The committed checkpoints/contact policy succeeds on a few C MuJoCo block episodes."""
+    import pathlib
+
+    import jax
+    import numpy as np
+
+    from pushjax.config import EnvConfig
+    from pushjax.mujoco_env import MujocoPushEnv
+    from pushjax.policy import load_policy
+
+    ckpt = pathlib.Path(__file__).resolve().parent.parent / "checkpoints" / "contact"
+    pol = load_policy(ckpt)
+    env = MujocoPushEnv(EnvConfig())
+    wins = 0
+    for i in range(3):
+        obs = env.reset(jax.random.fold_in(jax.random.PRNGKey(0), i))
+        for _ in range(100):
+            obs, done, info = env.step(np.asarray(pol.act(obs, None)))
+            if done:
+                break
+        wins += info.success
+    assert wins == 3
