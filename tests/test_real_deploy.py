@@ -1,7 +1,8 @@
 """Deployment loop: fixed-rate clock, safety stops, calibration in the rendered scene,
-a short scripted run, the CLI and its errors."""
+a short scripted run, the shipped policy through the rendered camera, the CLI and its errors."""
 import json
 import os
+import pathlib
 import time
 
 os.environ.setdefault("MUJOCO_GL", "osmesa")
@@ -298,8 +299,9 @@ def test_deploy_with_rendered_camera_succeeds(cam_setup):
     cam_setup.clock_box["clock"] = clock
     est = TagPoseEstimator(calib.T_base_cam, cam_setup.camera.intrinsics, sim_object_tags(cam_setup.tagged),
                            refine_edges=False)
+    shipped = pathlib.Path(__file__).resolve().parent.parent / "checkpoints" / "contact"  # the trained policy
     res = run_loop(cam_setup.robot, CameraPoseSource(cam_setup.camera, est), cam_setup.controller,
-                   load_policy("scripted", TASK), TASK, clock, RunConfig(max_ticks=150, target_xy=target))
+                   load_policy(shipped, TASK), TASK, clock, RunConfig(max_ticks=150, target_xy=target))
     assert res.success, res.cause
     assert np.linalg.norm(cam_setup.robot.object_xy() - np.array(target)) < TASK.success_radius_m
 
