@@ -55,8 +55,11 @@ def resolve_impl(impl: str) -> str:
 
 
 def metric_names(cfg: EnvConfig) -> tuple[str, ...]:
-    terms = {"contact": ("push_angle", "push_lever", "reach"), "baseline": ("progress", "reach")}[cfg.task.reward]
-    terms += ("failure", "success") + (("shaping",) if cfg.task.progress_shaping_per_m else ())
+    # The reward terms, as the shared task definition returns them for this configuration
+    # (evaluated once on a dummy view, so the names cannot drift from pushjax.task).
+    z2 = np.zeros(2)
+    dummy = task.TaskView(z2, np.zeros(()), z2, z2, contact.no_contact(np))
+    terms = tuple(task.evaluate_step(dummy, dummy, cfg.task, np).terms)
     return tuple(f"reward/{t}" for t in terms) + (
         "theta", "d3", "contact", "d1", "d2", "final_d2", "success", "failure", "nonfinite")
 
