@@ -23,11 +23,12 @@ import time
 PRESETS = {
     # Paper settings (no overrides).
     "paper": {},
-    # GPU: many environments, larger batches and several updates per step. See BENCHMARKS.md.
+    # GPU: the settings that learned on the CPU (256 envs x 32 updates per step, UTD 1/8, 128x128
+    # networks; BENCHMARKS.md), which on the GPU are bound by latency, not by the batch.
     # success_bonus, progress shaping: Eq. 6 pays ~0 for leaning on the object, as much as for
     # pushing it, so nothing but the rare success tells the learner to move it; see README.
-    "fast": dict(num_envs=1024, total_steps=2_000_000, epochs=20, batch_size=1024, grad_updates_per_step=16,
-                 learning_rate=1e-3, min_replay_size=8192, hidden_sizes=(256, 256), success_bonus=50.0,
+    "fast": dict(num_envs=256, total_steps=600_000, epochs=15, batch_size=256, grad_updates_per_step=32,
+                 learning_rate=1e-3, min_replay_size=4096, hidden_sizes=(128, 128), success_bonus=50.0,
                  progress_shaping_per_m=30.0),
     # CPU: finishes in a few minutes on 2 cores (Warp backend); proves the pipeline, not the result.
     "smoke": dict(num_envs=16, total_steps=4_000, epochs=2, eval_episodes=8, batch_size=64,
@@ -105,6 +106,9 @@ def parser() -> argparse.ArgumentParser:
                    help="MJX physics backend (auto: warp if installed, else jax)")
     p.add_argument("--devices", type=_positive_int, help="local devices to use (default: all)")
     p.add_argument("--quiet", action="store_true", help="no per-epoch progress lines")
+    p.add_argument("--no-compile-cache", action="store_true",
+                   help="on a GPU, do not keep compiled programs in ~/.cache/pushjax/xla (or "
+                        "$JAX_COMPILATION_CACHE_DIR); a second run with the same shapes then recompiles")
     return p
 
 
@@ -144,6 +148,23 @@ def build_config(args):
     )
 
 
+def enable_compile_cache(jax, *, disabled: bool) -> str | None:
+    """Keep XLA's compiled programs on disk, on GPU backends only (compiling the MJX step,
+    the SAC update and the evaluator takes about 2 min on the GPU; a repeat run with the same
+    shapes then loads them). Not on the CPU, where the Warp backend's FFI kernels live in the
+    programs. Returns the cache directory, or None."""
+    if disabled or jax.default_backend() != "gpu":
+        return None
+    path = os.environ.get("JAX_COMPILATION_CACHE_DIR") or str(pathlib.Path.home() / ".cache" / "pushjax" / "xla")
+    try:
+        pathlib.Path(path).mkdir(parents=True, exist_ok=True)
+    except OSError:
+        return None
+    jax.config.update("jax_compilation_cache_dir", path)
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 1.0)
+    return path
+
+
 def main(argv=None) -> int:
     args = parser().parse_args(argv)
     os.environ.setdefault("XLA_PYTHON_CLIENT_PREALLOCATE", "false")
@@ -163,12 +184,15 @@ def main(argv=None) -> int:
             out = args.out or pathlib.Path("runs") / f"{cfg.env.task.reward}-s{cfg.seed}-{time.strftime('%Y%m%d-%H%M%S')}"
             if (out / "last").exists():
                 raise ConfigError(f"{out} already holds a run; use --resume {out} or another --out")
+        cache = enable_compile_cache(jax, disabled=args.no_compile_cache)
         if jax.default_backend() == "cpu" and args.preset != "smoke" and cfg.total_steps > 100_000:
             print(f"note: no GPU found (JAX backend: cpu). {cfg.total_steps:,} steps will take a long time "
                   "here; for a run of a few minutes use: python train.py --preset smoke", file=sys.stderr)
         print(f"run directory: {out}  (devices: {cfg.devices or jax.local_device_count()} x "
               f"{jax.devices()[0].device_kind}; reward {cfg.env.task.reward}; {cfg.num_envs} envs; "
               f"alpha {'auto' if cfg.sac.alpha is None else cfg.sac.alpha})", file=sys.stderr)
+        if cache:
+            print(f"compile cache: {cache}", file=sys.stderr)
         result = sac.train(cfg, out, resume_dir=args.resume, quiet=args.quiet)
     except (ConfigError, ObjectFileError, ckpt.CheckpointError) as exc:
         print(f"error: {exc}", file=sys.stderr)

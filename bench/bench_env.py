@@ -4,8 +4,9 @@
   python bench/bench_env.py --cpu-mujoco                                           # C MuJoCo, this CPU
 
 A control step = IK + 10 physics substeps + contact sensors + reward + observation.
-Breakdown (separately jitted pieces, same batch): physics substeps alone, IK alone, reward
-and observation alone.
+Breakdown (separately jitted pieces, same batch): the 10 physics substeps alone, one physics
+step, one collision pass (MJX-JAX), IK alone, reward and observation alone. Each size compiles
+once (reset + the timed 10-step scan); the breakdown compiles its pieces separately.
 """
 from __future__ import annotations
 
@@ -35,6 +36,7 @@ def timeit(fn, *args, reps=10):
 
 def bench_mjx(n_envs: list[int], impl: str, reps: int, breakdown_at: int) -> list[dict]:
     from mujoco import mjx
+    from mujoco.mjx._src.collision_driver import collision
     from pushjax import task
     from pushjax.config import EnvConfig
     from pushjax.mjx_env import PushEnv
@@ -42,21 +44,20 @@ def bench_mjx(n_envs: list[int], impl: str, reps: int, breakdown_at: int) -> lis
     rows = []
     for n in n_envs:
         env = PushEnv(EnvConfig(impl=impl), max_worlds=n)
-        t0 = time.perf_counter()
         reset = jax.jit(jax.vmap(env.reset))
-        step = jax.jit(jax.vmap(env.step))
-        state = reset(jax.random.split(jax.random.PRNGKey(0), n))
-        act = jax.random.uniform(jax.random.PRNGKey(1), (n, 3), minval=-1, maxval=1)
-        jax.block_until_ready(step(state, act).obs)
-        compile_s = time.perf_counter() - t0
 
-        def run(s, a):
+        def run(s, a):  # 10 control steps in one program: no per-step dispatch in the timing
             def body(s, _):
                 s = jax.vmap(env.step)(s, a)
                 return s, s.reward
             return jax.lax.scan(body, s, None, length=10)
 
         run = jax.jit(run)
+        t0 = time.perf_counter()  # one compile per size: reset + the timed scan
+        state = reset(jax.random.split(jax.random.PRNGKey(0), n))
+        act = jax.random.uniform(jax.random.PRNGKey(1), (n, 3), minval=-1, maxval=1)
+        jax.block_until_ready(run(state, act))
+        compile_s = time.perf_counter() - t0
         dt = timeit(run, state, act, reps=reps) / 10
         row = dict(envs=n, impl=impl, control_steps_per_s=n / dt, ms_per_control_step=dt * 1e3,
                    compile_s=compile_s, device=str(jax.devices()[0].device_kind))
@@ -79,6 +80,9 @@ def bench_mjx(n_envs: list[int], impl: str, reps: int, breakdown_at: int) -> lis
         t_one = timeit(one, state.pipeline_state, reps=reps)
         row.update(physics_ms=t_phys * 1e3, one_physics_step_ms=t_one * 1e3, ik_ms=t_ik * 1e3,
                    reward_obs_ms=t_rew * 1e3)
+        if impl == "jax":  # collision detection alone (MJX-JAX's collision driver)
+            coll = jax.jit(jax.vmap(lambda d: collision(m, d)))
+            row["one_collision_ms"] = timeit(coll, state.pipeline_state, reps=reps) * 1e3
         print(json.dumps(row), flush=True)
         rows.append(row)
     return rows
