@@ -91,3 +91,18 @@ def test_task_options_and_presets_reach_the_config():
     assert cfg.env.task.success_bonus == 25.0 and cfg.env.task.max_steps == 80
     default = train.build_config(train.parser().parse_args([]))
     assert default.env.task.success_bonus == 0.0  # the paper has no success reward
+    fast = train.build_config(train.parser().parse_args(["--preset", "fast", "--num-envs", "128"])).validate()
+    assert fast.num_envs == 128  # the command line overrides the preset
+    assert fast.sac.grad_updates_per_step == 32 and fast.env.task.progress_shaping_per_m == 30.0
+
+
+def test_compile_cache_is_gpu_only_and_can_be_turned_off(tmp_path, monkeypatch):
+    import jax
+
+    import train
+
+    monkeypatch.setenv("JAX_COMPILATION_CACHE_DIR", str(tmp_path / "xla"))
+    assert train.enable_compile_cache(jax, disabled=True) is None
+    if jax.default_backend() == "cpu":
+        assert train.enable_compile_cache(jax, disabled=False) is None
+        assert not (tmp_path / "xla").exists()
