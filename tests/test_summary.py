@@ -32,3 +32,12 @@ def test_a_run_that_never_reaches_it_reports_none(tmp_path):
 def test_missing_run_is_a_one_line_error(tmp_path, capsys):
     assert summary.main([str(tmp_path / "none")]) == 2
     assert capsys.readouterr().err.startswith("error:")
+
+
+def test_curves_plot_against_steps_and_wall_clock(tmp_path):
+    from pushjax.training import plots
+
+    d = _run(tmp_path, "p", [0.0, 0.5, 1.0])
+    for x in ("steps", "wall"):
+        out = plots.plot_runs([d], tmp_path / f"{x}.png", x_axis=x)
+        assert out.stat().st_size > 1000
