@@ -61,30 +61,34 @@ def bench_mjx(n_envs: list[int], impl: str, reps: int, breakdown_at: int) -> lis
         dt = timeit(run, state, act, reps=reps) / 10
         row = dict(envs=n, impl=impl, control_steps_per_s=n / dt, ms_per_control_step=dt * 1e3,
                    compile_s=compile_s, device=str(jax.devices()[0].device_kind))
+        print(json.dumps(row), flush=True)  # before the breakdown, which compiles more
+        rows.append(row)
         if n != breakdown_at:
-            print(json.dumps(row), flush=True)
-            rows.append(row)
             continue
-        # Breakdown (one batch size: each piece compiles separately).
+        # Breakdown (one batch size: each piece compiles separately; cheapest first, each
+        # printed as it lands so a time box that runs out keeps what was measured).
         m = env._model(jnp.asarray(0.35), jnp.asarray(0.75))
-        phys = jax.jit(jax.vmap(lambda d: jax.lax.fori_loop(0, env.core.substeps, lambda _, x: mjx.step(m, x), d)))
-        t_phys = timeit(phys, state.pipeline_state, reps=reps)
-        ik = jax.jit(jax.vmap(lambda d, a: env.core.joint_targets(d.qpos[env.core.ids.arm_qpos_adr],
-                                                                  jnp.array([0.5, 0.2, 0.0]) + 0.01 * a)))
-        t_ik = timeit(ik, state.pipeline_state, act, reps=reps)
+
         def rew(d, tgt):
             v = env._view(d, tgt)
             return task.evaluate_step(v, v, env.cfg.task, jnp).reward, task.observe(v, env.cfg.task, jnp)
-        t_rew = timeit(jax.jit(jax.vmap(rew)), state.pipeline_state, state.info["target"], reps=reps)
-        one = jax.jit(jax.vmap(lambda d: mjx.step(m, d)))
-        t_one = timeit(one, state.pipeline_state, reps=reps)
-        row.update(physics_ms=t_phys * 1e3, one_physics_step_ms=t_one * 1e3, ik_ms=t_ik * 1e3,
-                   reward_obs_ms=t_rew * 1e3)
+
+        pieces = [
+            ("ik_ms", jax.vmap(lambda d, a: env.core.joint_targets(d.qpos[env.core.ids.arm_qpos_adr],
+                                                                   jnp.array([0.5, 0.2, 0.0]) + 0.01 * a)),
+             (state.pipeline_state, act)),
+            ("reward_obs_ms", jax.vmap(rew), (state.pipeline_state, state.info["target"])),
+        ]
         if impl == "jax":  # collision detection alone (MJX-JAX's collision driver)
-            coll = jax.jit(jax.vmap(lambda d: collision(m, d)))
-            row["one_collision_ms"] = timeit(coll, state.pipeline_state, reps=reps) * 1e3
-        print(json.dumps(row), flush=True)
-        rows.append(row)
+            pieces.append(("one_collision_ms", jax.vmap(lambda d: collision(m, d)), (state.pipeline_state,)))
+        pieces += [
+            ("one_physics_step_ms", jax.vmap(lambda d: mjx.step(m, d)), (state.pipeline_state,)),
+            ("physics_ms", jax.vmap(lambda d: jax.lax.fori_loop(0, env.core.substeps, lambda _, x: mjx.step(m, x), d)),
+             (state.pipeline_state,)),
+        ]
+        for key, fn, args in pieces:
+            row[key] = timeit(jax.jit(fn), *args, reps=reps) * 1e3
+            print(json.dumps({"envs": n, key: row[key]}), flush=True)
     return rows
 
 
