@@ -5,6 +5,7 @@
   python train.py --preset smoke                # a CPU run of a few minutes
   python train.py --reward baseline --seed 1
   python train.py --resume runs/contact-s0      # continue a killed run
+  python train.py --resume runs/contact-s0 --total-steps 960000 --epochs 12   # extend a finished one
 
 Every option defaults to the paper where the paper gives a value (SAC: batch 100, lr 1e-3,
 buffer 1e6, discount 0.99, polyak 0.995, alpha 0.2; 150 epochs x 20,000 steps; 50
@@ -82,7 +83,8 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--out", type=pathlib.Path, help="run directory (default runs/<reward>-s<seed>-<time>)")
     p.add_argument("--resume", type=pathlib.Path, metavar="DIR",
-                   help="continue the run in DIR from its last checkpoint (learner state restored)")
+                   help="continue the run in DIR from its last checkpoint (learner state restored); "
+                        "only --total-steps / --epochs (to extend it) and --impl may change")
     g = p.add_argument_group("SAC (defaults: the paper)")
     g.add_argument("--batch-size", type=_positive_int, help="minibatch size (paper 100)")
     g.add_argument("--learning-rate", "--lr", type=float, help="Adam learning rate (paper 1e-3)")
@@ -148,6 +150,25 @@ def build_config(args):
     )
 
 
+def extend_for_resume(cfg, args):
+    """--resume keeps the run's configuration; only --total-steps and --epochs may change it
+    (to extend a finished run). Other options given with --resume are an error."""
+    import dataclasses as dc  # noqa: PLC0415
+
+    from pushjax.config import ConfigError  # noqa: PLC0415
+
+    fresh = parser().parse_args([])
+    allowed = {"resume", "total_steps", "epochs", "quiet", "no_compile_cache", "impl"}
+    extra = [k for k, v in vars(args).items() if k not in allowed and v != getattr(fresh, k)]
+    if extra:
+        names = ", ".join("--" + k.replace("_", "-") for k in sorted(extra))
+        raise ConfigError(f"--resume continues a run with its own configuration; drop {names} "
+                          "(only --total-steps and --epochs may extend it)")
+    if args.impl != "auto":  # the physics backend may change with the machine
+        cfg = dc.replace(cfg, env=dc.replace(cfg.env, impl=args.impl))
+    return dc.replace(cfg, total_steps=args.total_steps or cfg.total_steps, epochs=args.epochs or cfg.epochs).validate()
+
+
 def enable_compile_cache(jax, *, disabled: bool) -> str | None:
     """Keep XLA's compiled programs on disk, on GPU backends only (compiling the MJX step,
     the SAC update and the evaluator takes about 2 min on the GPU; a repeat run with the same
@@ -178,6 +199,7 @@ def main(argv=None) -> int:
         if args.resume is not None:
             rdir = args.resume
             cfg, meta, _ = sac.resume_point(rdir)
+            cfg = extend_for_resume(cfg, args)
             out = rdir
         else:
             cfg = build_config(args).validate()

@@ -106,3 +106,15 @@ def test_compile_cache_is_gpu_only_and_can_be_turned_off(tmp_path, monkeypatch):
     if jax.default_backend() == "cpu":
         assert train.enable_compile_cache(jax, disabled=False) is None
         assert not (tmp_path / "xla").exists()
+
+
+def test_resume_may_extend_steps_and_epochs_but_not_change_the_run():
+    import train
+    from pushjax.config import ConfigError
+
+    cfg = TrainConfig(total_steps=1000, epochs=2)
+    longer = train.extend_for_resume(cfg, train.parser().parse_args(["--resume", "x", "--total-steps", "3000",
+                                                                     "--epochs", "6"]))
+    assert (longer.total_steps, longer.epochs, longer.sac) == (3000, 6, cfg.sac)
+    with pytest.raises(ConfigError, match="--batch-size"):
+        train.extend_for_resume(cfg, train.parser().parse_args(["--resume", "x", "--batch-size", "64"]))
