@@ -51,6 +51,9 @@ def test_resume_continues_the_step_counter_and_auto_alpha_moves(fixed_run, tmp_p
     res2 = sac.train(tiny(None, 240, epochs=2), tmp_path, resume_dir=d, quiet=True)
     meta = ckpt.read_meta(tmp_path / "last")
     assert meta["env_steps"] > start and res2.env_steps > start
+    steps = [r["env_steps"] for r in res2.records]
+    assert steps[0] == start and res2.records[0].get("resumed")  # the restored policy's re-evaluation
+    assert steps == sorted(steps)
     state = pickle.loads((tmp_path / "last" / "learner_state.pkl").read_bytes())
     assert not math.isclose(float(np.exp(state.alpha_params)), 0.2, rel_tol=1e-6)  # learned alpha moved
 

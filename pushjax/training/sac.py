@@ -81,8 +81,14 @@ def train(cfg: TrainConfig, run_dir: str | pathlib.Path, *, resume_dir: str | pa
     epoch_counter = [start_epoch - 1]
 
     def progress(step: int, metrics: dict) -> None:
+        # Brax reports its evaluation before training as step 0 even when resuming; that
+        # evaluation is of the restored policy, at start_step (logging 0 would also write
+        # env_steps 0 into the "last" checkpoint's metadata).
+        step = max(int(step), start_step)
         epoch_counter[0] += 1
         rec = epoch_record(step, metrics, logger.elapsed(), epoch_counter[0])
+        if resume_dir is not None and epoch_counter[0] == start_epoch:
+            rec["resumed"] = True  # the re-evaluation of the restored policy
         rec["devices"] = devices
         stats = jax.local_devices()[0].memory_stats() or {}
         if "peak_bytes_in_use" in stats:
