@@ -37,6 +37,16 @@ def test_smoke_run_writes_a_loadable_checkpoint(fixed_run):
     assert a.shape == (3,) and np.all(np.abs(a) <= 1.0)
 
 
+def test_best_checkpoint_holds_the_best_evaluation(fixed_run):
+    from pushjax.training import checkpoint as ckpt
+    d, res = fixed_run
+    meta = ckpt.read_meta(d / "best")
+    trained = res.records[1:]  # the evaluation before training has no learner state to save
+    best = max(r["success_rate"] for r in trained)
+    first = next(r for r in trained if r["success_rate"] == best)
+    assert meta["success_rate"] == best and meta["epoch"] == first["epoch"]
+
+
 def test_fixed_alpha_stays_fixed(fixed_run):
     d, _ = fixed_run
     state = pickle.loads((d / "last" / "learner_state.pkl").read_bytes())

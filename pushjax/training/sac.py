@@ -79,6 +79,15 @@ def train(cfg: TrainConfig, run_dir: str | pathlib.Path, *, resume_dir: str | pa
     logger = RunLogger(run_dir, cfg.total_steps, cfg.epochs, start_step, quiet=quiet)
     records: list[dict] = []
     epoch_counter = [start_epoch - 1]
+    # RUN/best: the policy of the best evaluation so far (first of equals; from the first
+    # epoch on: the evaluation before training has no learner state yet); runs can collapse
+    # after their peak (BENCHMARKS.md), and RUN/last and RUN/final hold only the latest.
+    best = [-1.0]
+    if resume_dir is not None:
+        try:
+            best[0] = float(ckpt.read_meta(pathlib.Path(resume_dir) / "best")["success_rate"])
+        except (ckpt.CheckpointError, KeyError, TypeError, ValueError):
+            pass
 
     def progress(step: int, metrics: dict) -> None:
         # Brax reports its evaluation before training as step 0 even when resuming; that
@@ -103,6 +112,9 @@ def train(cfg: TrainConfig, run_dir: str | pathlib.Path, *, resume_dir: str | pa
             extra = {"success_rate": rec["success_rate"], "devices": devices}
             ckpt.save(run_dir / "last", cfg, params, env_steps=step, epoch=epoch_counter[0],
                       learner_state=state, extra=extra)
+            if rec["success_rate"] > best[0]:
+                best[0] = rec["success_rate"]
+                ckpt.save(run_dir / "best", cfg, params, env_steps=step, epoch=epoch_counter[0], extra=extra)
 
     sac = cfg.sac
     with brax_hooks.sac_hooks(sac.alpha, initial_state) as recorder:
