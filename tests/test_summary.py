@@ -11,7 +11,7 @@ def _run(tmp_path, name, successes, envs=256, upd=32):
                                                "device_kind": "test"}))
     with (d / "metrics.jsonl").open("w") as f:
         for i, s in enumerate(successes):
-            f.write(json.dumps({"epoch": i, "env_steps": i * 2560, "wall_s": 10.0 * i, "success_rate": s, "mean_return": -1.0, "mean_return": -s,
+            f.write(json.dumps({"epoch": i, "env_steps": i * 2560, "wall_s": 10.0 * i, "success_rate": s, "mean_return": -s,
                                 "sps": float("nan") if i == 0 else 100.0}) + "\n")
     return d
 

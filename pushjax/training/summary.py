@@ -8,6 +8,7 @@ compilation included); mean training steps/s; peak device memory. With several r
 the mean and the spread (min-max) of the final success and of the time to the threshold over
 the runs that reached it. Times come from ``metrics.jsonl`` (``wall_s``); gradient steps are
 computed as env steps / envs x updates per step, as Brax SAC takes them.
+For a resumed run, ``wall_s`` (and so the wall-clock here) counts from the resume.
 """
 from __future__ import annotations
 
