@@ -96,6 +96,8 @@ def parser() -> argparse.ArgumentParser:
     g.add_argument("--grad-updates-per-step", type=_positive_int, help="gradient updates per environment step (1)")
     g.add_argument("--hidden", type=_sizes, help="hidden layer sizes for actor and critics (256,256)")
     g.add_argument("--min-replay", type=_positive_int, help="transitions collected before learning (1000)")
+    g.add_argument("--critic-layer-norm", action="store_true", default=None,
+                   help="LayerNorm in the critics' hidden layers (not in the paper; off)")
     t = p.add_argument_group("task choices (the paper is silent; see README)")
     t.add_argument("--failure-penalty", type=float, help="reward when the object leaves the workspace (-200)")
     t.add_argument("--max-steps", type=_positive_int, help="step limit per episode (100 = 5 s)")
@@ -131,6 +133,7 @@ def build_config(args):
         grad_updates_per_step=pick(args.grad_updates_per_step, "grad_updates_per_step", sac_d.grad_updates_per_step),
         hidden_sizes=pick(args.hidden, "hidden_sizes", sac_d.hidden_sizes),
         min_replay_size=pick(args.min_replay, "min_replay_size", sac_d.min_replay_size),
+        critic_layer_norm=pick(args.critic_layer_norm, "critic_layer_norm", sac_d.critic_layer_norm),
     )
     task = dataclasses.replace(
         task_d, reward=args.reward,

@@ -165,6 +165,10 @@ class SACConfig:
     min_replay_size: int = 1000
     normalize_observations: bool = True
     reward_scaling: float = 1.0
+    # Not in the paper. LayerNorm after each hidden layer of the critics (Brax's
+    # q_network_layer_norm), a common remedy for late critic over-estimation; measured as an
+    # ablation of the post-peak collapse (BENCHMARKS.md).
+    critic_layer_norm: bool = False
 
 
 @dataclass(frozen=True)

@@ -109,6 +109,24 @@ def test_task_options_and_presets_reach_the_config():
     assert fast.sac.grad_updates_per_step == 32 and fast.env.task.progress_shaping_per_m == 30.0
 
 
+def test_critic_layer_norm_option_adds_layer_norm_to_the_critics_only():
+    import jax
+
+    import train
+    from pushjax.training.networks import make_networks
+
+    cfg = train.build_config(train.parser().parse_args(["--critic-layer-norm", "--hidden", "8,8"]))
+    assert cfg.sac.critic_layer_norm and not train.build_config(train.parser().parse_args([])).sac.critic_layer_norm
+    nets = make_networks(cfg.sac, 7, 3)
+    def names(params):
+        return {jax.tree_util.keystr(path) for path, _ in jax.tree_util.tree_leaves_with_path(params)}
+
+    q_names = names(nets.q_network.init(jax.random.PRNGKey(0)))
+    pi_names = names(nets.policy_network.init(jax.random.PRNGKey(0)))
+    assert any("LayerNorm_1" in n for n in q_names)
+    assert not any("LayerNorm" in n for n in pi_names)  # shipped policies load unchanged
+
+
 def test_compile_cache_is_gpu_only_and_can_be_turned_off(tmp_path, monkeypatch):
     import jax
 

@@ -11,7 +11,8 @@ from pushjax.config import SACConfig
 
 def network_factory(sac: SACConfig):
     """A Brax ``network_factory`` honouring ``sac.hidden_sizes``."""
-    return functools.partial(sac_networks.make_sac_networks, hidden_layer_sizes=tuple(sac.hidden_sizes))
+    return functools.partial(sac_networks.make_sac_networks, hidden_layer_sizes=tuple(sac.hidden_sizes),
+                             q_network_layer_norm=bool(sac.critic_layer_norm))
 
 
 def make_networks(sac: SACConfig, observation_size: int, action_size: int) -> sac_networks.SACNetworks:
