@@ -21,6 +21,8 @@ import pathlib
 import sys
 import time
 
+PROCESS_START = time.time()  # metrics' wall_s counts from here: imports, model load, compile, training
+
 PRESETS = {
     # Paper settings (no overrides).
     "paper": {},
@@ -209,6 +211,9 @@ def main(argv=None) -> int:
             out = args.out or pathlib.Path("runs") / f"{cfg.env.task.reward}-s{cfg.seed}-{time.strftime('%Y%m%d-%H%M%S')}"
             if (out / "last").exists():
                 raise ConfigError(f"{out} already holds a run; use --resume {out} or another --out")
+            if (out / "metrics.jsonl").exists():  # killed before its first checkpoint: nothing to resume
+                raise ConfigError(f"{out} holds the log of a run that stopped before its first checkpoint; "
+                                  f"use another --out (or delete {out})")
         cache = enable_compile_cache(jax, disabled=args.no_compile_cache)
         if jax.default_backend() == "cpu" and args.preset != "smoke" and cfg.total_steps > 100_000:
             print(f"note: no GPU found (JAX backend: cpu). {cfg.total_steps:,} steps will take a long time "
@@ -218,7 +223,7 @@ def main(argv=None) -> int:
               f"alpha {'auto' if cfg.sac.alpha is None else cfg.sac.alpha})", file=sys.stderr)
         if cache:
             print(f"compile cache: {cache}", file=sys.stderr)
-        result = sac.train(cfg, out, resume_dir=args.resume, quiet=args.quiet)
+        result = sac.train(cfg, out, resume_dir=args.resume, quiet=args.quiet, started_at=PROCESS_START)
     except (ConfigError, ObjectFileError, ckpt.CheckpointError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -89,6 +89,16 @@ def test_unreadable_resume_directory(capsys, tmp_path):
     assert len(err) == 1 and "does not exist" in err[0]
 
 
+def test_out_directory_with_a_killed_runs_log_is_not_appended_to(capsys, tmp_path):
+    import train
+    log = tmp_path / "metrics.jsonl"
+    log.write_text('{"epoch": 0}\n')  # a run killed before its first checkpoint
+    assert train.main(["--preset", "smoke", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert "stopped before its first checkpoint" in err[-1] and "Traceback" not in "".join(err)
+    assert log.read_text() == '{"epoch": 0}\n'
+
+
 def test_checkpoint_with_another_observation_size_is_rejected(fixed_run):
     from pushjax.policy import load_policy
     from pushjax.training.checkpoint import CheckpointError

@@ -34,13 +34,13 @@ def epoch_record(step: int, metrics: dict, wall_s: float, epoch: int) -> dict:
 
 class RunLogger:
     def __init__(self, run_dir: pathlib.Path, total_steps: int, epochs: int, start_step: int = 0,
-                 quiet: bool = False):
+                 quiet: bool = False, t0: float | None = None):
         self.run_dir = run_dir
         self.total_steps = total_steps
         self.epochs = epochs
         self.start_step = start_step
         self.quiet = quiet
-        self.t0 = time.time()
+        self.t0 = time.time() if t0 is None else t0  # wall_s origin (seconds since the epoch)
         self.path = run_dir / "metrics.jsonl"
         self._tb = None
         try:

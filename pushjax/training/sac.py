@@ -53,7 +53,9 @@ def resume_point(resume_dir: pathlib.Path) -> tuple[TrainConfig, dict, object]:
 
 
 def train(cfg: TrainConfig, run_dir: str | pathlib.Path, *, resume_dir: str | pathlib.Path | None = None,
-          quiet: bool = False) -> TrainResult:
+          quiet: bool = False, started_at: float | None = None) -> TrainResult:
+    """Train; ``started_at`` (``time.time()``, default now) is the origin of the logged wall_s
+    (train.py passes its process start, so wall_s includes imports, model load and compile)."""
     cfg = cfg.validate()
     run_dir = pathlib.Path(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
@@ -76,7 +78,7 @@ def train(cfg: TrainConfig, run_dir: str | pathlib.Path, *, resume_dir: str | pa
          "start_step": start_step, "versions": ckpt.package_versions()}, indent=2))
 
     env = PushEnv(cfg.env, max_worlds=max(cfg.num_envs // devices, cfg.eval_episodes))
-    logger = RunLogger(run_dir, cfg.total_steps, cfg.epochs, start_step, quiet=quiet)
+    logger = RunLogger(run_dir, cfg.total_steps, cfg.epochs, start_step, quiet=quiet, t0=started_at)
     records: list[dict] = []
     epoch_counter = [start_epoch - 1]
     # RUN/best: the policy of the best evaluation so far (first of equals; from the first
