@@ -1,11 +1,11 @@
 """Do the cheap ways to a faster MJX step keep the task? Checked on C MuJoCo (CPU).
 
-    python bench/bench_physics_shortcuts.py [--episodes 20] [--objects block triangle]
+    python bench/bench_physics_shortcuts.py [--episodes 50] [--objects block triangle]
 
 The GPU step is ~100 % physics (BENCHMARKS.md), so the levers are a longer timestep (fewer
 substeps per 20 Hz control step) and fewer solver iterations. Each changes the physics the
 policies were trained in. For each variant this plays the scripted reference pusher and the
-shipped contact policy (``checkpoints/contact``) on the same episode draws and prints success
+shipped contact policy (``checkpoints/contact``) on eval.py's episode draws (seed 0) and prints success
 (2 cm) and mean episode length. A variant that loses success would need retraining and its own
 parity checks before it could buy throughput.
 """
@@ -15,6 +15,7 @@ import argparse
 import dataclasses
 import pathlib
 import sys
+from typing import Sequence
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -33,14 +34,13 @@ class Variant:
 VARIANTS = (Variant(0.005, 6), Variant(0.01, 6), Variant(0.005, 3))  # first: the shipped physics
 
 
-def run(variant: Variant, obj: str, policy_name: str, episodes: int) -> tuple[float, float]:
-    import jax  # noqa: PLC0415
-    import numpy as np  # noqa: PLC0415
-
+def run(variant: Variant, obj: str, policy_names: Sequence[str], episodes: int) -> list[tuple[float, float]]:
+    """(success rate, mean steps) per policy, on eval.py's episode draws (seed 0)."""
     from pushjax.config import EnvConfig  # noqa: PLC0415
+    from pushjax.evaluation.runner import mujoco_keys, run_mujoco_episode  # noqa: PLC0415
     from pushjax.mjx_env import TaskModel  # noqa: PLC0415
     from pushjax.mujoco_env import MujocoPushEnv  # noqa: PLC0415
-    from pushjax.policy import ScriptedPolicy, load_policy  # noqa: PLC0415
+    from pushjax.policy import load_policy  # noqa: PLC0415
 
     cfg = EnvConfig(object_name=obj)
     core = TaskModel(cfg)
@@ -48,24 +48,18 @@ def run(variant: Variant, obj: str, policy_name: str, episodes: int) -> tuple[fl
     core.scene.model.opt.iterations = variant.iterations
     core.substeps = max(1, round(cfg.task.control_dt / variant.timestep_s))
     env = MujocoPushEnv(cfg, core=core)
-    policy = load_policy(policy_name, cfg.task)
-    successes, steps = 0, 0
-    for ep in range(episodes):
-        obs = env.reset(jax.random.fold_in(jax.random.PRNGKey(0), ep))
-        target = np.asarray(env.params.target_xy)
-        for t in range(cfg.task.max_steps):
-            action = policy.act(obs, target) if isinstance(policy, ScriptedPolicy) else policy.act(obs)
-            obs, done, info = env.step(np.asarray(action))
-            if done:
-                break
-        successes += int(info.success)
-        steps += t + 1
-    return successes / episodes, steps / episodes
+    keys = mujoco_keys(0, episodes)
+    rows = []
+    for name in policy_names:
+        policy = load_policy(name, cfg.task)
+        results = [run_mujoco_episode(env, policy, keys[i])[0] for i in range(episodes)]
+        rows.append((sum(r.success for r in results) / episodes, sum(r.steps for r in results) / episodes))
+    return rows
 
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--episodes", type=int, default=20, help="episodes per object, variant and policy (20)")
+    p.add_argument("--episodes", type=int, default=50, help="episodes per object, variant and policy (50, as eval.py)")
     p.add_argument("--objects", nargs="+", default=["block", "triangle"], help="objects (block triangle)")
     p.add_argument("--checkpoint", default=str(ROOT / "checkpoints" / "contact"),
                    help="trained policy to check besides the scripted pusher (checkpoints/contact)")
@@ -76,8 +70,7 @@ def main(argv=None) -> int:
     print("|---|---|---|---|")
     for variant in VARIANTS:
         for obj in args.objects:
-            s_rate, s_steps = run(variant, obj, "scripted", args.episodes)
-            t_rate, t_steps = run(variant, obj, args.checkpoint, args.episodes)
+            (s_rate, s_steps), (t_rate, t_steps) = run(variant, obj, ("scripted", args.checkpoint), args.episodes)
             print(f"| {variant.label} | {obj} | {s_rate:.2f} / {s_steps:.1f} | {t_rate:.2f} / {t_steps:.1f} |",
                   flush=True)
     return 0
