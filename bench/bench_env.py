@@ -2,6 +2,8 @@
 
   python bench/bench_env.py --envs 64 1024 4096 8192 --impl jax --json out.json   # GPU (device run)
   python bench/bench_env.py --cpu-mujoco                                           # C MuJoCo, this CPU
+  python bench/bench_env.py --envs 4096 --variants shipped ls4 nolimit --breakdown-at 0   # physics variants
+  XLA_FLAGS=... python bench/bench_env.py ...      # XLA flags are recorded in each row
 
 A control step = IK + 10 physics substeps + contact sensors + reward + observation.
 Breakdown (separately jitted pieces, same batch): the 10 physics substeps alone, one physics
@@ -12,12 +14,14 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 
 import pathlib
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent.parent))
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 
 import jax
 import jax.numpy as jnp
@@ -34,16 +38,20 @@ def timeit(fn, *args, reps=10):
     return (time.perf_counter() - t) / reps
 
 
-def bench_mjx(n_envs: list[int], impl: str, reps: int, breakdown_at: int) -> list[dict]:
+def bench_mjx(n_envs: list[int], impl: str, reps: int, breakdown_at: int, variant: str = "shipped") -> list[dict]:
     from mujoco import mjx
     from mujoco.mjx._src.collision_driver import collision
+    from physics_variants import VARIANTS
     from pushjax import task
     from pushjax.config import EnvConfig
     from pushjax.mjx_env import PushEnv
+    from pushjax.scene import build_scene
 
     rows = []
     for n in n_envs:
-        env = PushEnv(EnvConfig(impl=impl), max_worlds=n)
+        scene = build_scene("block")
+        VARIANTS[variant].apply(scene.model)
+        env = PushEnv(EnvConfig(impl=impl), scene=scene, max_worlds=n)
         reset = jax.jit(jax.vmap(env.reset))
 
         def run(s, a):  # 10 control steps in one program: no per-step dispatch in the timing
@@ -60,7 +68,8 @@ def bench_mjx(n_envs: list[int], impl: str, reps: int, breakdown_at: int) -> lis
         compile_s = time.perf_counter() - t0
         dt = timeit(run, state, act, reps=reps) / 10
         row = dict(envs=n, impl=impl, control_steps_per_s=n / dt, ms_per_control_step=dt * 1e3,
-                   compile_s=compile_s, device=str(jax.devices()[0].device_kind))
+                   compile_s=compile_s, device=str(jax.devices()[0].device_kind), variant=variant,
+                   substeps=env.core.substeps, xla_flags=os.environ.get("XLA_FLAGS", ""))
         print(json.dumps(row), flush=True)  # before the breakdown, which compiles more
         rows.append(row)
         if n != breakdown_at:
@@ -118,9 +127,19 @@ def main() -> int:
     p.add_argument("--reps", type=int, default=5)
     p.add_argument("--breakdown-at", type=int, default=4096, help="batch size for the time breakdown")
     p.add_argument("--cpu-mujoco", action="store_true", help="time the C MuJoCo path instead")
+    p.add_argument("--variants", nargs="+", default=["shipped"],
+                   help="physics variants from bench/physics_variants.py (shipped = the trained physics); "
+                        "each is timed at every --envs size")
     p.add_argument("--json", help="write the rows here")
     a = p.parse_args()
-    rows = [bench_cpu_mujoco(2000)] if a.cpu_mujoco else bench_mjx(a.envs, a.impl, a.reps, a.breakdown_at)
+    from physics_variants import VARIANTS
+    bad = [v for v in a.variants if v not in VARIANTS]
+    if bad:
+        p.error(f"unknown variant(s) {bad}; choose from {sorted(VARIANTS)}")
+    if a.cpu_mujoco:
+        rows = [bench_cpu_mujoco(2000)]
+    else:
+        rows = [r for v in a.variants for r in bench_mjx(a.envs, a.impl, a.reps, a.breakdown_at, v)]
     if a.json:
         with open(a.json, "w") as f:
             json.dump(rows, f, indent=2)

@@ -12,26 +12,16 @@ parity checks before it could buy throughput.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import pathlib
 import sys
 from typing import Sequence
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "bench"))
 
 
-@dataclasses.dataclass(frozen=True)
-class Variant:
-    timestep_s: float
-    iterations: int
-
-    @property
-    def label(self) -> str:
-        return f"timestep {self.timestep_s * 1e3:g} ms, {self.iterations} solver iterations"
-
-
-VARIANTS = (Variant(0.005, 6), Variant(0.01, 6), Variant(0.005, 3))  # first: the shipped physics
+from physics_variants import VARIANTS, Variant  # noqa: E402  (bench/ is on sys.path)
 
 
 def run(variant: Variant, obj: str, policy_names: Sequence[str], episodes: int) -> list[tuple[float, float]]:
@@ -41,13 +31,12 @@ def run(variant: Variant, obj: str, policy_names: Sequence[str], episodes: int) 
     from pushjax.mjx_env import TaskModel  # noqa: PLC0415
     from pushjax.mujoco_env import MujocoPushEnv  # noqa: PLC0415
     from pushjax.policy import load_policy  # noqa: PLC0415
+    from pushjax.scene import build_scene  # noqa: PLC0415
 
     cfg = EnvConfig(object_name=obj)
-    core = TaskModel(cfg)
-    core.scene.model.opt.timestep = variant.timestep_s
-    core.scene.model.opt.iterations = variant.iterations
-    core.substeps = max(1, round(cfg.task.control_dt / variant.timestep_s))
-    env = MujocoPushEnv(cfg, core=core)
+    scene = build_scene(obj)
+    variant.apply(scene.model)
+    env = MujocoPushEnv(cfg, core=TaskModel(cfg, scene))
     keys = mujoco_keys(0, episodes)
     rows = []
     for name in policy_names:
@@ -63,12 +52,14 @@ def main(argv=None) -> int:
     p.add_argument("--objects", nargs="+", default=["block", "triangle"], help="objects (block triangle)")
     p.add_argument("--checkpoint", default=str(ROOT / "checkpoints" / "contact"),
                    help="trained policy to check besides the scripted pusher (checkpoints/contact)")
+    p.add_argument("--variants", nargs="+", default=["shipped", "dt10", "iter3"], choices=sorted(VARIANTS),
+                   help="physics variants (bench/physics_variants.py); shipped = the trained physics")
     args = p.parse_args(argv)
     if args.episodes < 1:
         p.error("--episodes must be >= 1")
     print("| physics | object | scripted success / steps | trained success / steps |")
     print("|---|---|---|---|")
-    for variant in VARIANTS:
+    for variant in (VARIANTS[v] for v in args.variants):
         for obj in args.objects:
             (s_rate, s_steps), (t_rate, t_steps) = run(variant, obj, ("scripted", args.checkpoint), args.episodes)
             print(f"| {variant.label} | {obj} | {s_rate:.2f} / {s_steps:.1f} | {t_rate:.2f} / {t_steps:.1f} |",
