@@ -1,6 +1,7 @@
 """Do the cheap ways to a faster MJX step keep the task? Checked on C MuJoCo (CPU).
 
-    python bench/bench_physics_shortcuts.py [--episodes 50] [--objects block triangle]
+    python bench/bench_physics_shortcuts.py [--episodes 50] [--objects block triangle] [--variants ...]
+    python bench/bench_physics_shortcuts.py --backend mjx --impl jax --episodes 256   # on MJX (GPU)
 
 The GPU step is ~100 % physics (BENCHMARKS.md), so the levers are a longer timestep (fewer
 substeps per 20 Hz control step) and fewer solver iterations. Each changes the physics the
@@ -24,21 +25,35 @@ sys.path.insert(0, str(ROOT / "bench"))
 from physics_variants import VARIANTS, Variant  # noqa: E402  (bench/ is on sys.path)
 
 
-def run(variant: Variant, obj: str, policy_names: Sequence[str], episodes: int) -> list[tuple[float, float]]:
-    """(success rate, mean steps) per policy, on eval.py's episode draws (seed 0)."""
+def run(variant: Variant, obj: str, policy_names: Sequence[str], episodes: int,
+        backend: str = "mujoco", impl: str = "auto") -> list[tuple[float, float]]:
+    """(success rate, mean steps) per policy, on eval.py's episode draws (seed 0).
+
+    backend "mujoco": C MuJoCo, one episode at a time; "mjx": all episodes batched on MJX
+    (``impl`` jax or warp), through eval.py's MJX runner."""
     from pushjax.config import EnvConfig  # noqa: PLC0415
-    from pushjax.evaluation.runner import mujoco_keys, run_mujoco_episode  # noqa: PLC0415
-    from pushjax.mjx_env import TaskModel  # noqa: PLC0415
+    from pushjax.evaluation.runner import MjxRunner, mujoco_keys, run_mujoco_episode  # noqa: PLC0415
+    from pushjax.mjx_env import PushEnv, TaskModel  # noqa: PLC0415
     from pushjax.mujoco_env import MujocoPushEnv  # noqa: PLC0415
     from pushjax.policy import load_policy  # noqa: PLC0415
     from pushjax.scene import build_scene  # noqa: PLC0415
 
     cfg = EnvConfig(object_name=obj)
-    scene = build_scene(obj)
-    variant.apply(scene.model)
-    env = MujocoPushEnv(cfg, core=TaskModel(cfg, scene))
-    keys = mujoco_keys(0, episodes)
+
+    def scene():
+        sc = build_scene(obj)
+        variant.apply(sc.model)
+        return sc
+
     rows = []
+    if backend == "mjx":
+        runner = MjxRunner(impl, env_factory=lambda c, n: PushEnv(c, scene=scene(), max_worlds=n))
+        for name in policy_names:
+            results = runner.run(load_policy(name, cfg.task), cfg, 0, episodes, object_name=obj).episodes
+            rows.append((sum(r.success for r in results) / episodes, sum(r.steps for r in results) / episodes))
+        return rows
+    env = MujocoPushEnv(cfg, core=TaskModel(cfg, scene()))
+    keys = mujoco_keys(0, episodes)
     for name in policy_names:
         policy = load_policy(name, cfg.task)
         results = [run_mujoco_episode(env, policy, keys[i])[0] for i in range(episodes)]
@@ -54,6 +69,11 @@ def main(argv=None) -> int:
                    help="trained policy to check besides the scripted pusher (checkpoints/contact)")
     p.add_argument("--variants", nargs="+", default=["shipped", "dt10", "iter3"], choices=sorted(VARIANTS),
                    help="physics variants (bench/physics_variants.py); shipped = the trained physics")
+    p.add_argument("--backend", default="mujoco", choices=("mujoco", "mjx"),
+                   help="mujoco: C MuJoCo (default); mjx: batched on MJX, the training simulator")
+    p.add_argument("--impl", default="auto", choices=("auto", "jax", "warp"), help="MJX implementation for --backend mjx")
+    p.add_argument("--policies", nargs="+", default=["scripted", "trained"], choices=("scripted", "trained"),
+                   help="which policies to play (default both)")
     args = p.parse_args(argv)
     if args.episodes < 1:
         p.error("--episodes must be >= 1")
@@ -61,9 +81,10 @@ def main(argv=None) -> int:
     print("|---|---|---|---|")
     for variant in (VARIANTS[v] for v in args.variants):
         for obj in args.objects:
-            (s_rate, s_steps), (t_rate, t_steps) = run(variant, obj, ("scripted", args.checkpoint), args.episodes)
-            print(f"| {variant.label} | {obj} | {s_rate:.2f} / {s_steps:.1f} | {t_rate:.2f} / {t_steps:.1f} |",
-                  flush=True)
+            names = [n if n == "scripted" else args.checkpoint for n in args.policies]
+            got = dict(zip(args.policies, run(variant, obj, names, args.episodes, args.backend, args.impl)))
+            cells = [f"{got[k][0]:.2f} / {got[k][1]:.1f}" if k in got else "-" for k in ("scripted", "trained")]
+            print(f"| {variant.label} | {obj} | {cells[0]} | {cells[1]} |", flush=True)
     return 0
 
 

@@ -195,8 +195,11 @@ class MjxRunner:
     jitted ``lax.while_loop`` of at most ``max_steps`` steps. Each episode's first ``done``
     ends it (its later steps are computed but masked); the loop stops when all have ended."""
 
-    def __init__(self, impl: str = "auto"):
+    def __init__(self, impl: str = "auto", env_factory: Callable | None = None):
+        """env_factory(cfg, max_worlds) -> PushEnv replaces ``PushEnv(cfg, max_worlds=...)``, e.g.
+        to run a scene with other physics options (bench/bench_physics_shortcuts.py)."""
         self.impl = impl
+        self.env_factory = env_factory
         self.backend_name = None
 
     def run(self, policy, cfg: EnvConfig, seed: int, episodes: int, progress=None,
@@ -211,7 +214,7 @@ class MjxRunner:
         t0 = time.perf_counter()
         cfg = dataclasses.replace(cfg, impl=self.impl)
         _quiet_warp()
-        env = PushEnv(cfg, max_worlds=episodes)
+        env = (self.env_factory or (lambda c, n: PushEnv(c, max_worlds=n)))(cfg, episodes)
         self.backend_name = env.backend
         max_steps = cfg.task.max_steps
         reset, step = jax.vmap(env.reset), jax.vmap(env.step)
