@@ -128,7 +128,7 @@ def main() -> int:
     p.add_argument("--breakdown-at", type=int, default=4096, help="batch size for the time breakdown")
     p.add_argument("--cpu-mujoco", action="store_true", help="time the C MuJoCo path instead")
     p.add_argument("--variants", nargs="+", default=["shipped"],
-                   help="physics variants from bench/physics_variants.py (shipped = the trained physics); "
+                   help="physics variants from bench/physics_variants.py (shipped = mjcf/arena.xml); "
                         "each is timed at every --envs size")
     p.add_argument("--json", help="write the rows here")
     a = p.parse_args()

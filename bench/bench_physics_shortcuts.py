@@ -67,8 +67,8 @@ def main(argv=None) -> int:
     p.add_argument("--objects", nargs="+", default=["block", "triangle"], help="objects (block triangle)")
     p.add_argument("--checkpoint", default=str(ROOT / "checkpoints" / "contact"),
                    help="trained policy to check besides the scripted pusher (checkpoints/contact)")
-    p.add_argument("--variants", nargs="+", default=["shipped", "dt10", "iter3"], choices=sorted(VARIANTS),
-                   help="physics variants (bench/physics_variants.py); shipped = the trained physics")
+    p.add_argument("--variants", nargs="+", default=["previous", "shipped", "dt10", "iter3"], choices=sorted(VARIANTS),
+                   help="physics variants (bench/physics_variants.py); previous = the checkpoints' training physics, shipped = mjcf/arena.xml")
     p.add_argument("--backend", default="mujoco", choices=("mujoco", "mjx"),
                    help="mujoco: C MuJoCo (default); mjx: batched on MJX, the training simulator")
     p.add_argument("--impl", default="auto", choices=("auto", "jax", "warp"), help="MJX implementation for --backend mjx")

@@ -2,8 +2,13 @@
 bench_physics_shortcuts.py (does the task survive them? C MuJoCo).
 
 Each variant changes the compiled scene's ``mjOption`` before an environment is built from it,
-so the substep count (control_dt / timestep) follows the timestep. ``shipped`` is the physics of
-``mjcf/arena.xml`` that every policy in this repository was trained with.
+so the substep count (control_dt / timestep) follows the timestep.
+
+``shipped`` is the physics of ``mjcf/arena.xml`` since 2026-12-15 (4 line-search iterations, no
+joint-limit constraint rows: +28 % control steps/s on an H100, with no measured loss of task
+success, BENCHMARKS.md). ``previous`` is the physics before it (8 line-search iterations, limit
+rows on), which the checkpoints in ``checkpoints/`` were trained with. The other variants are
+named relative to ``previous``, as they were measured.
 """
 from __future__ import annotations
 
@@ -42,11 +47,12 @@ class Variant:
 
 
 VARIANTS = {
-    "shipped": Variant(),
+    "shipped": Variant(ls_iterations=4, joint_limits=False),  # mjcf/arena.xml
+    "previous": Variant(),  # before 2026-12-15; the checkpoints were trained with it
     "dt10": Variant(timestep_s=0.01),
     "iter3": Variant(iterations=3),
     "ls4": Variant(ls_iterations=4),
     "ls2": Variant(ls_iterations=2),
     "nolimit": Variant(joint_limits=False),
-    "ls4_nolimit": Variant(ls_iterations=4, joint_limits=False),
+    "ls4_nolimit": Variant(ls_iterations=4, joint_limits=False),  # = shipped
 }

@@ -8,13 +8,20 @@
   The table top is the plane z = 0 (the robot stands on the table, as in the paper's setup).
 
   Physics: 5 ms timestep, implicitfast integrator, 10 substeps per 20 Hz control step.
+  Newton solver, 6 iterations, 4 line-search iterations (MJX-JAX runs every line-search
+  iteration of every world, converged or not), pyramidal cones. Joint-limit constraint rows are
+  disabled (limit="disable"): the IK clips every joint target to Franka's limits and the position
+  servos hold it, so the rows are never needed, and dropping them shrinks the constraint problem
+  from 39 to 32 rows. Together: +28 % control steps/s on an H100 (191k -> 244k at 4096 envs),
+  with the same task success on C MuJoCo and MJX (BENCHMARKS.md, "MJX on the GPU"). Before
+  2026-12-15: 8 line-search iterations, limit rows on; the shipped checkpoints trained with that.
   Contact bits: table contype=1; pusher contype=2; the object (set by the loader) has
   contype=0, conaffinity=3, so only object/table and object/pusher pairs collide.
 -->
 <mujoco model="pushjax_arena">
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="0.005" integrator="implicitfast" iterations="6" ls_iterations="8" cone="pyramidal">
-    <flag warmstart="enable"/>
+  <option timestep="0.005" integrator="implicitfast" iterations="6" ls_iterations="4" cone="pyramidal">
+    <flag warmstart="enable" limit="disable"/>
   </option>
   <size memory="4M"/>
 

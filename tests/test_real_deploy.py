@@ -1,12 +1,11 @@
 """Deployment loop: fixed-rate clock, safety stops, calibration in the rendered scene,
 a short scripted run, the shipped policy through the rendered camera, the CLI and its errors."""
 import json
-import os
 import pathlib
 import time
 
-os.environ.setdefault("MUJOCO_GL", "osmesa")
-
+# MUJOCO_GL: conftest.py sets osmesa where the library exists (forcing it here, at collection,
+# leaked into every later test's subprocesses and broke them on machines without OSMesa).
 import jax  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
