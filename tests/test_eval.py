@@ -236,3 +236,10 @@ def test_shipped_contact_checkpoint_pushes_the_block():
                 break
         wins += info.success
     assert wins == 3
+
+
+def test_method_names_tell_runs_apart(tmp_path):
+    from pushjax.evaluation.cli import method_name
+    assert method_name(str(tmp_path / "run-a" / "final")) == "run-a/final"
+    assert method_name(str(tmp_path / "run-b" / "best")) == "run-b/best"
+    assert method_name(str(tmp_path / "checkpoints" / "contact")) == "contact"

@@ -178,6 +178,18 @@ def _object_specs(args) -> list[ObjectSpec]:
     return out
 
 
+RUN_SUBDIRS = ("final", "best", "last")  # train.py's checkpoint directories inside a run
+
+
+def method_name(checkpoint: str) -> str:
+    """Column name of a checkpoint: its directory name, or ``RUN/final`` (``best``, ``last``)
+    for the checkpoints train.py writes inside a run directory, so several runs' ``final`` differ."""
+    p = pathlib.Path(checkpoint).resolve()
+    if p.name in RUN_SUBDIRS and p.parent.name:
+        return f"{p.parent.name}/{p.name}"
+    return p.name or checkpoint
+
+
 def _load_methods(specs: list[str]) -> list[Method]:
     from pushjax.config import TaskConfig
     from pushjax.policy import load_policy
@@ -192,7 +204,7 @@ def _load_methods(specs: list[str]) -> list[Method]:
             pol = load_policy(s)                 # CheckpointError: missing / corrupt / unfit parameters
             task = pol.config.env.task.validate()
             pol.check_fits(task)                 # PolicyMismatchError: observation/action sizes
-            name = pathlib.Path(s).resolve().name or s
+            name = method_name(s)
         base, k = name, 2
         while name in seen:
             name, k = f"{base}#{k}", k + 1
