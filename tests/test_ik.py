@@ -46,3 +46,28 @@ def test_ik_error_for_a_model_without_pusher():
     m = mujoco.MjModel.from_xml_string("<mujoco><worldbody><body><joint name='joint1'/><geom size='.1'/></body></worldbody></mujoco>")
     with pytest.raises(IKError):
         PandaKinematics.from_model(m)
+
+
+def test_arm_stays_within_joint_limits_without_limit_rows(c_env):
+    """mjcf/arena.xml disables the joint-limit constraint rows (faster MJX); that is safe only
+    because every IK target is clipped to the limits and the servos do not overshoot. Drive the
+    pusher at the workspace corners with extreme yaw targets and check the simulated joints."""
+    env = c_env
+    m, ids, core = env.model, env.core.ids, env.core
+    assert m.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_LIMIT  # the rows really are off
+    lo, hi = m.jnt_range[:7, 0], m.jnt_range[:7, 1]
+    d = mujoco.MjData(m)
+    d.qpos[ids.arm_qpos_adr] = core.q_home
+    q = jnp.asarray(core.q_home)
+    worst = 0.0
+    for target in [(0.8, 0.5, 3.0), (0.2, -0.5, -3.0), (0.9, -0.6, 2.5), (0.3, 0.6, -2.5)]:
+        for _ in range(20):
+            q = env._ik(q, jnp.asarray(target, jnp.float32))
+            qn = np.asarray(q)
+            assert np.all(qn >= lo - 1e-6) and np.all(qn <= hi + 1e-6)  # targets inside the limits
+            d.ctrl[ids.arm_ctrl] = qn
+            for _ in range(10):
+                mujoco.mj_step(m, d)
+                qa = d.qpos[ids.arm_qpos_adr]
+                worst = max(worst, float(np.max(np.maximum(lo - qa, qa - hi))))
+    assert worst < 0.01  # rad: the simulated joints never pass a limit by more than ~0.6 deg
