@@ -121,21 +121,18 @@ def bench_cpu_mujoco(steps: int) -> dict:
 
 
 def main() -> int:
+    from physics_variants import VARIANTS
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--envs", type=int, nargs="+", default=[64, 1024, 4096, 8192])
     p.add_argument("--impl", default="jax", choices=("jax", "warp"))
     p.add_argument("--reps", type=int, default=5)
     p.add_argument("--breakdown-at", type=int, default=4096, help="batch size for the time breakdown")
     p.add_argument("--cpu-mujoco", action="store_true", help="time the C MuJoCo path instead")
-    p.add_argument("--variants", nargs="+", default=["shipped"],
+    p.add_argument("--variants", nargs="+", default=["shipped"], choices=sorted(VARIANTS),
                    help="physics variants from bench/physics_variants.py (shipped = mjcf/arena.xml); "
                         "each is timed at every --envs size")
     p.add_argument("--json", help="write the rows here")
     a = p.parse_args()
-    from physics_variants import VARIANTS
-    bad = [v for v in a.variants if v not in VARIANTS]
-    if bad:
-        p.error(f"unknown variant(s) {bad}; choose from {sorted(VARIANTS)}")
     if a.cpu_mujoco:
         rows = [bench_cpu_mujoco(2000)]
     else:

@@ -1,4 +1,4 @@
-"""Do the cheap ways to a faster MJX step keep the task? Checked on C MuJoCo (CPU).
+"""Do the cheap ways to a faster MJX step keep the task? Checked on C MuJoCo (CPU) or on MJX.
 
     python bench/bench_physics_shortcuts.py [--episodes 50] [--objects block triangle] [--variants ...]
     python bench/bench_physics_shortcuts.py --backend mjx --impl jax --episodes 256   # on MJX (GPU)
@@ -45,18 +45,20 @@ def run(variant: Variant, obj: str, policy_names: Sequence[str], episodes: int,
         variant.apply(sc.model)
         return sc
 
-    rows = []
     if backend == "mjx":
         runner = MjxRunner(impl, env_factory=lambda c, n: PushEnv(c, scene=scene(), max_worlds=n))
-        for name in policy_names:
-            results = runner.run(load_policy(name, cfg.task), cfg, 0, episodes, object_name=obj).episodes
-            rows.append((sum(r.success for r in results) / episodes, sum(r.steps for r in results) / episodes))
-        return rows
-    env = MujocoPushEnv(cfg, core=TaskModel(cfg, scene()))
-    keys = mujoco_keys(0, episodes)
+
+        def play(policy):
+            return runner.run(policy, cfg, 0, episodes, object_name=obj).episodes
+    else:
+        env = MujocoPushEnv(cfg, core=TaskModel(cfg, scene()))
+        keys = mujoco_keys(0, episodes)
+
+        def play(policy):
+            return [run_mujoco_episode(env, policy, keys[i])[0] for i in range(episodes)]
+    rows = []
     for name in policy_names:
-        policy = load_policy(name, cfg.task)
-        results = [run_mujoco_episode(env, policy, keys[i])[0] for i in range(episodes)]
+        results = play(load_policy(name, cfg.task))
         rows.append((sum(r.success for r in results) / episodes, sum(r.steps for r in results) / episodes))
     return rows
 
