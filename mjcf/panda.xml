@@ -18,16 +18,28 @@
     * The pusher is one box around the closed fingertips, 2.1 cm (hand x) by 2.8 cm (hand y)
       by 4.5 cm long, so the hand's yaw (the action's dtheta) changes the contact geometry.
     * Gravity compensation (gravcomp=1) on every arm body, as Franka's controller does, plus
-      stiff position servos: IK joint targets are held within 5 mm at the end effector.
+      position servos (kp N m/rad, kv N m s/rad) clamped at Franka's torque limits.
+    * Servo gains (2026-12-15, bench/bench_tracking.py): with the 5 ms implicitfast step a
+      servo is integrated implicitly only while its force is inside forcerange; clamped, it is
+      explicit, and a damping gain with kv * h / I > 2 (I: the joint's inertia incl. armature)
+      jumps across the whole unclamped band in one step. The old gains (kv 450 / 350 / 200,
+      kv h / I up to 9.4 on the wrist) did exactly that: the torque flipped between +limit and
+      -limit every substep and the arm froze short of its target. Now kv h / I <= 0.92 at every
+      posture of the pushing workspace (IK of a 9 x 9 x 7 grid of pusher poses over the
+      end-effector box and yaws -1.5..1.5 rad, plus the ready pose; I: 0.63-3.6 kg m^2 for
+      joint 1, 0.35-1.6 for joint 3, 0.107 for joint 7; tests/test_servo.py), with damping
+      ratios 0.5-1.3 over those postures and natural frequencies of 37-89 rad/s at the ready
+      pose. The servo reference comes from pushjax.servo (Franka's joint velocity and
+      acceleration limits, velocity feed-forward through ctrl = q_ref + kv/kp v_ref).
 -->
 <mujoco model="panda_pusher">
   <default>
     <default class="panda">
       <joint axis="0 0 1" armature="0.1" damping="1.0" range="-2.8973 2.8973"/>
-      <position kp="4500" kv="450" forcerange="-87 87" ctrlrange="-2.8973 2.8973"/>
+      <position kp="4500" kv="150" forcerange="-87 87" ctrlrange="-2.8973 2.8973"/>
       <geom contype="0" conaffinity="0" group="2" rgba="0.95 0.95 0.95 1" type="capsule"/>
       <default class="wrist">
-        <position kp="2000" kv="200" forcerange="-12 12"/>
+        <position kp="1000" kv="23" forcerange="-12 12"/>
       </default>
     </default>
   </default>
@@ -103,12 +115,12 @@
   </worldbody>
 
   <actuator>
-    <position class="panda" name="actuator1" joint="joint1"/>
+    <position class="panda" name="actuator1" joint="joint1" kp="3000" kv="110"/>
     <position class="panda" name="actuator2" joint="joint2" ctrlrange="-1.7628 1.7628"/>
-    <position class="panda" name="actuator3" joint="joint3" kp="3500" kv="350"/>
-    <position class="panda" name="actuator4" joint="joint4" kp="3500" kv="350" ctrlrange="-3.0718 -0.0698"/>
+    <position class="panda" name="actuator3" joint="joint3" kp="1500" kv="60"/>
+    <position class="panda" name="actuator4" joint="joint4" kp="3500" kv="120" ctrlrange="-3.0718 -0.0698"/>
     <position class="wrist" name="actuator5" joint="joint5"/>
-    <position class="wrist" name="actuator6" joint="joint6" ctrlrange="-0.0175 3.7525"/>
-    <position class="wrist" name="actuator7" joint="joint7"/>
+    <position class="wrist" name="actuator6" joint="joint6" kp="1000" kv="27" ctrlrange="-0.0175 3.7525"/>
+    <position class="wrist" name="actuator7" joint="joint7" kp="843" kv="19"/>
   </actuator>
 </mujoco>

@@ -108,6 +108,12 @@ class TaskConfig:
     shaping_discount: float = 0.99
     # Contact decoding: a sensor slot counts as touching above this normal force, N.
     contact_force_threshold_n: float = 1e-3
+    # The simulated arm's joint motion generator (pushjax.servo): per physics substep the
+    # servo reference moves toward the IK target within Franka's joint velocity and
+    # acceleration limits, with velocity feed-forward ("velocity_acceleration"), within the
+    # velocity limits only ("velocity"), or jumps to it ("step": the arm before 2026-12-15).
+    # pushjax.servo says why "velocity_acceleration" is the default (bench/bench_tracking.py).
+    servo_profile: Literal["velocity", "velocity_acceleration", "step"] = "velocity_acceleration"
     # IK (JAX damped least squares).
     ik_iterations: int = 3
     ik_damping: float = 1e-2
@@ -131,6 +137,9 @@ class TaskConfig:
             raise ConfigError(f"unknown reward {self.reward!r}; choose one of {', '.join(RewardNames)}")
         if self.max_steps < 1:
             raise ConfigError(f"max_steps must be >= 1, got {self.max_steps}")
+        if self.servo_profile not in ("velocity", "velocity_acceleration", "step"):
+            raise ConfigError(f"unknown servo_profile {self.servo_profile!r}; choose velocity, "
+                              "velocity_acceleration or step")
         if self.progress_shaping_per_m < 0:
             raise ConfigError(f"progress shaping must be >= 0, got {self.progress_shaping_per_m}")
         for name in ("max_dxy_m", "max_dyaw_rad", "success_radius_m", "control_hz"):

@@ -6,9 +6,12 @@ Physics backend ``impl``: ``"warp"`` (MJX's Warp backend; fast on CPU, needs war
 One control step (20 Hz): observation -> action ``[dx, dy, dtheta]`` in [-1, 1]^3 ->
 end-effector target (current pusher pose + scaled increment, clipped to the workspace) ->
 JAX damped-least-squares IK (``pushjax.ik``) -> joint position targets -> ``substeps``
-physics steps -> contact sensors -> reward, termination (``pushjax.task``).
+physics steps, each with the servo reference advanced toward the targets within Franka's
+joint velocity and acceleration limits (``pushjax.servo``) -> contact sensors -> reward,
+termination (``pushjax.task``).
 
-Per-episode randomization lives in ``state.info`` (mass, friction, target) and is applied
+Per-episode randomization lives in ``state.info`` (mass, friction, target; the servo
+reference velocity lives there too: ``EPISODE_INFO_KEYS``) and is applied
 to the model inside ``step``; use ``pushjax.wrappers.wrap_for_training`` (a fresh draw at
 every reset, unlike Brax's AutoResetWrapper, which replays the first reset state).
 
@@ -28,7 +31,7 @@ import numpy as np
 from brax.envs.base import Env, State
 from mujoco import mjx
 
-from pushjax import contact, randomization, task
+from pushjax import contact, randomization, servo, task
 from pushjax.config import EnvConfig
 from pushjax.ik import PandaKinematics
 from pushjax.scene import Scene, build_scene, object_nominal_friction, object_rest_height
@@ -38,6 +41,8 @@ WARP_NACONMAX = 24   # contact slots per world (box-plane 4 + pusher-object up t
 WARP_NJMAX = 128     # constraint rows per world
 # Warp's contact buffer is one pool shared by every world of a vmapped batch, so it is sized
 # for the largest batch the env will run in (``max_worlds``).
+# ``state.info`` entries that belong to one episode (a fresh reset replaces them).
+EPISODE_INFO_KEYS = ("rng", "target", "mass", "friction", "servo_pos", "servo_vel")
 
 
 def warp_available() -> bool:
@@ -75,6 +80,11 @@ class TaskModel:
         self.ids = self.scene.ids
         self.kin = PandaKinematics.from_model(m)
         self.substeps = max(1, int(round(self.task_cfg.control_dt / m.opt.timestep)))
+        self.substep_dt = float(m.opt.timestep)
+        # Velocity feed-forward of the position servos, s: ctrl = q_ref + (kv / kp) v_ref makes
+        # the actuator force kp (q_ref - q) + kv (v_ref - qdot), a PD tracking controller.
+        arm = self.ids.arm_ctrl
+        self.servo_lead_s = np.asarray(-m.actuator_biasprm[arm, 2] / m.actuator_gainprm[arm, 0])
         self.rest_height = object_rest_height(m, self.ids)
         self.nominal_friction = object_nominal_friction(m, self.ids)
         h = self.task_cfg.pusher_height_m
@@ -98,6 +108,23 @@ class TaskModel:
         p = jnp.stack([ee_target[0], ee_target[1], jnp.asarray(t.pusher_height_m, ee_target.dtype)])
         return self.kin.solve(q_now, p, ee_target[2] + t.neutral_yaw_rad, jnp.asarray(self.q_home),
                               iterations=t.ik_iterations, damping=t.ik_damping, posture_gain=t.ik_posture_gain)
+
+    def servo_advance(self, ref: servo.ServoReference, q_cmd, xp) -> servo.ServoReference:
+        """One physics substep of the arm's motion generator toward the IK targets ``q_cmd``
+        (``task.servo_profile``; see ``pushjax.servo``)."""
+        profile = self.task_cfg.servo_profile
+        if profile == "step":
+            return servo.ServoReference(q_cmd, xp.zeros_like(q_cmd))
+        a_max = servo.FRANKA_MAX_JOINT_ACC if profile == "velocity_acceleration" else None
+        return servo.advance(ref, q_cmd, self.substep_dt, servo.FRANKA_MAX_JOINT_VEL, a_max, xp)
+
+    def servo_ctrl(self, ref: servo.ServoReference):
+        """Actuator controls (7,) for a servo reference: with the ``velocity_acceleration``
+        profile, position plus velocity feed-forward (a smooth reference velocity); otherwise
+        the position alone (a velocity that jumps to its limit would kick the arm)."""
+        if self.task_cfg.servo_profile != "velocity_acceleration":
+            return ref.position
+        return ref.position + self.servo_lead_s * ref.velocity
 
     def initial_qpos(self, params: randomization.EpisodeParams, q_arm, xp):
         qpos = xp.asarray(self.scene.model.qpos0).copy() if xp is np else jnp.asarray(self.scene.model.qpos0)
@@ -157,14 +184,18 @@ class PushEnv(Env):
             reading = contact.decode(d.sensordata, self._sensor_adr, jnp)
         return task.view_from_data(d, self.core.ids, target_xy, self.cfg.task, reading, jnp)
 
-    def _substeps(self, m, d):
-        """Physics substeps of one control step, with the contact reading over all of them."""
+    def _substeps(self, m, d, q_cmd, ref: servo.ServoReference):
+        """Physics substeps of one control step toward the joint targets ``q_cmd``, with the
+        contact reading over all of them. Returns (data, reading, servo reference)."""
+        arm = self.core.ids.arm_ctrl
+
         def body(_, carry):
-            x, acc = carry
-            x = mjx.step(m, x)
-            return x, contact.add(acc, contact.decode(x.sensordata, self._sensor_adr, jnp))
-        d, acc = jax.lax.fori_loop(0, self.core.substeps, body, (d, contact.empty_sum(jnp)))
-        return d, contact.step_mean(acc, jnp)
+            x, ref, acc = carry
+            ref = self.core.servo_advance(ref, q_cmd, jnp)
+            x = mjx.step(m, x.replace(ctrl=x.ctrl.at[arm].set(self.core.servo_ctrl(ref))))
+            return x, ref, contact.add(acc, contact.decode(x.sensordata, self._sensor_adr, jnp))
+        d, ref, acc = jax.lax.fori_loop(0, self.core.substeps, body, (d, ref, contact.empty_sum(jnp)))
+        return d, contact.step_mean(acc, jnp), ref
 
     def reset(self, rng: jax.Array) -> State:
         rng, key = jax.random.split(rng)
@@ -186,7 +217,8 @@ class PushEnv(Env):
         metrics = {k: zero for k in self._metric_names}
         metrics["d1"] = obs[0]
         metrics["d2"] = obs[1]
-        info = {"rng": rng, "target": params.target_xy, "mass": params.mass, "friction": params.friction}
+        info = {"rng": rng, "target": params.target_xy, "mass": params.mass, "friction": params.friction,
+                "servo_pos": q_arm, "servo_vel": jnp.zeros_like(q_arm)}
         return State(pipeline_state=d, obs=obs, reward=zero, done=zero, metrics=metrics, info=info)
 
     def step(self, state: State, action: jax.Array) -> State:
@@ -197,9 +229,9 @@ class PushEnv(Env):
         ee = task.ee_target(prev, action, self.cfg.task, jnp)
         q_now = d0.qpos[self.core.ids.arm_qpos_adr]
         q_cmd = self.core.joint_targets(q_now, ee)
-        d = d0.replace(ctrl=d0.ctrl.at[self.core.ids.arm_ctrl].set(q_cmd))
         m = self._model(info["mass"], info["friction"])
-        d, reading = self._substeps(m, d)
+        ref = servo.ServoReference(info["servo_pos"], info["servo_vel"])
+        d, reading, ref = self._substeps(m, d0, q_cmd, ref)
         view = self._view(d, target_xy, reading)
         res = task.evaluate_step(view, prev, self.cfg.task, jnp)
         obs = task.observe(view, self.cfg.task, jnp)
@@ -221,7 +253,8 @@ class PushEnv(Env):
                        nonfinite=(~finite).astype(jnp.float32))
         metrics = {k: jnp.where(finite, v, zero) if k != "nonfinite" else v for k, v in metrics.items()}
         metrics = {**state.metrics, **metrics}  # keep keys wrappers added (e.g. Brax's eval 'reward')
-        return state.replace(pipeline_state=d, obs=obs, reward=reward, done=done, metrics=metrics)
+        info = {**info, "servo_pos": ref.position, "servo_vel": ref.velocity}
+        return state.replace(pipeline_state=d, obs=obs, reward=reward, done=done, metrics=metrics, info=info)
 
 
 @functools.lru_cache(maxsize=None)

@@ -16,7 +16,7 @@ import jax.numpy as jnp
 import mujoco
 import numpy as np
 
-from pushjax import contact, randomization, task
+from pushjax import contact, randomization, servo, task
 from pushjax.config import EnvConfig
 from pushjax.mjx_env import TaskModel
 
@@ -48,6 +48,7 @@ class MujocoPushEnv:
         self._start_q = jax.jit(self.core.start_q)
         self._ik = jax.jit(self.core.joint_targets)
         self.params: randomization.EpisodeParams | None = None
+        self._servo: servo.ServoReference | None = None
         self._last_view: task.TaskView | None = None
         self.steps = 0
 
@@ -82,6 +83,7 @@ class MujocoPushEnv:
         mujoco.mj_resetData(self.model, self.data)
         self.data.qpos[:] = self.core.initial_qpos(params, q_arm, np)
         self.data.ctrl[self.core.ids.arm_ctrl] = q_arm
+        self._servo = servo.at_rest(q_arm, np)
         self.data.mocap_pos[self.core.ids.target_mocap] = [*params.target_xy, 0.0]
         mujoco.mj_forward(self.model, self.data)
         self.steps = 0
@@ -94,9 +96,10 @@ class MujocoPushEnv:
         q_now = self.data.qpos[self.core.ids.arm_qpos_adr]
         # numpy straight into the jitted IK: a jnp.asarray per argument costs ~0.3 ms here.
         q_cmd = np.asarray(self._ik(q_now.astype(np.float32), ee.astype(np.float32)))
-        self.data.ctrl[self.core.ids.arm_ctrl] = q_cmd
         acc = contact.empty_sum(np)
         for _ in range(self.core.substeps):  # contact read over the whole step (pushjax.contact)
+            self._servo = self.core.servo_advance(self._servo, q_cmd.astype(np.float64), np)
+            self.data.ctrl[self.core.ids.arm_ctrl] = self.core.servo_ctrl(self._servo)
             mujoco.mj_step(self.model, self.data)
             acc = contact.add(acc, contact.decode(self.data.sensordata, self._sensor_adr, np))
         self.steps += 1

@@ -11,6 +11,8 @@ import jax.numpy as jnp
 from brax.envs.base import Env, State, Wrapper
 from brax.envs.wrappers.training import EpisodeWrapper, VmapWrapper
 
+from pushjax.mjx_env import EPISODE_INFO_KEYS
+
 
 class FreshAutoResetWrapper(Wrapper):
     """On ``done``, replace the state with ``reset(new key)`` (batched env below)."""
@@ -36,7 +38,7 @@ class FreshAutoResetWrapper(Wrapper):
         pipeline_state = jax.tree.map(where_done, fresh.pipeline_state, state.pipeline_state)
         obs = where_done(fresh.obs, state.obs)
         info = dict(state.info)
-        for k in ("rng", "target", "mass", "friction"):
+        for k in EPISODE_INFO_KEYS:
             info[k] = where_done(fresh.info[k], state.info[k])
         return state.replace(pipeline_state=pipeline_state, obs=obs, info=info)
 

@@ -51,7 +51,9 @@ def test_ik_error_for_a_model_without_pusher():
 def test_arm_stays_within_joint_limits_without_limit_rows(c_env):
     """mjcf/arena.xml disables the joint-limit constraint rows (faster MJX); that is safe only
     because every IK target is clipped to the limits and the servos do not overshoot. Drive the
-    pusher at the workspace corners with extreme yaw targets and check the simulated joints."""
+    pusher at the workspace corners with extreme yaw targets, through the motion generator the
+    environments use, and check the simulated joints."""
+    from pushjax import servo
     env = c_env
     m, ids, core = env.model, env.core.ids, env.core
     assert m.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_LIMIT  # the rows really are off
@@ -59,14 +61,16 @@ def test_arm_stays_within_joint_limits_without_limit_rows(c_env):
     d = mujoco.MjData(m)
     d.qpos[ids.arm_qpos_adr] = core.q_home
     q = jnp.asarray(core.q_home)
+    ref = servo.at_rest(core.q_home, np)
     worst = 0.0
     for target in [(0.8, 0.5, 3.0), (0.2, -0.5, -3.0), (0.9, -0.6, 2.5), (0.3, 0.6, -2.5)]:
         for _ in range(20):
             q = env._ik(q, jnp.asarray(target, jnp.float32))
             qn = np.asarray(q)
             assert np.all(qn >= lo - 1e-6) and np.all(qn <= hi + 1e-6)  # targets inside the limits
-            d.ctrl[ids.arm_ctrl] = qn
             for _ in range(10):
+                ref = core.servo_advance(ref, qn.astype(np.float64), np)
+                d.ctrl[ids.arm_ctrl] = core.servo_ctrl(ref)
                 mujoco.mj_step(m, d)
                 qa = d.qpos[ids.arm_qpos_adr]
                 worst = max(worst, float(np.max(np.maximum(lo - qa, qa - hi))))

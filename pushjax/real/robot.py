@@ -5,7 +5,8 @@ rad), ``stop()`` (hold still now), ``close()``. Errors are ``RobotError`` with a
 message.
 
 * ``SimFranka``: the pushjax scene on C MuJoCo (an object on the table), stepping physics
-  for one control tick (50 ms) per ``command_joints`` call, with a configurable command
+  for one control tick (50 ms) per ``command_joints`` call, each target reached through the
+  same joint motion generator as in training (``pushjax.servo``), with a configurable command
   latency (ticks of delay) and joint-reading noise. Stands in for the real robot in tests
   and in the simulated proof (``bench/bench_deploy.py``).
 * ``FrankaRobot``: an adapter for a real Franka Panda through ``franky``
@@ -22,7 +23,7 @@ from typing import Protocol, runtime_checkable
 import mujoco
 import numpy as np
 
-from pushjax import randomization
+from pushjax import randomization, servo
 from pushjax.config import EnvConfig
 from pushjax.mjx_env import TaskModel
 from pushjax.scene import Scene
@@ -109,6 +110,8 @@ class SimFranka:
         if target_xy is not None:
             d.mocap_pos[ids.target_mocap] = [*np.asarray(target_xy, float), 0.0]
         d.ctrl[ids.arm_ctrl] = q_arm
+        self._servo = servo.at_rest(q_arm, np)
+        self._target = q_arm.copy()
         mujoco.mj_forward(m, d)
         self._queue = collections.deque([q_arm.copy()] * self.latency_ticks)
         self.ticks = 0
@@ -143,8 +146,10 @@ class SimFranka:
         self.step_tick()
 
     def step_tick(self) -> None:
-        """Advance physics by one control tick with the current targets."""
+        """Advance physics by one control tick toward the current targets."""
         for _ in range(self.core.substeps):
+            self._servo = self.core.servo_advance(self._servo, self._target, np)
+            self.data.ctrl[self.ids.arm_ctrl] = self.core.servo_ctrl(self._servo)
             mujoco.mj_step(self.model, self.data)
         self.ticks += 1
         if not np.all(np.isfinite(self.data.qpos)):
@@ -152,13 +157,15 @@ class SimFranka:
 
     def _apply(self, q) -> None:
         lo, hi = self.model.actuator_ctrlrange[self.ids.arm_ctrl].T
-        self.data.ctrl[self.ids.arm_ctrl] = np.clip(q, lo, hi)
+        self._target = np.clip(q, lo, hi)
 
     def stop(self) -> None:
         """Hold the current measured position; pending (delayed) commands are dropped."""
         q = self.data.qpos[self.ids.arm_qpos_adr].copy()
         self._queue = collections.deque([q.copy()] * self.latency_ticks)
         self._apply(q)
+        self._servo = servo.at_rest(self._target, np)
+        self.data.ctrl[self.ids.arm_ctrl] = self._target
         self.stopped = True
 
     def close(self) -> None:

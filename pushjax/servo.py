@@ -1,0 +1,82 @@
+"""The simulated arm's joint motion generator: IK joint targets -> a servo reference per substep.
+
+A real Franka never applies a joint target as a step: its motion generators (libfranka,
+franky) move the command within the published joint velocity and acceleration limits, and
+its joint controller tracks that trajectory with velocity feed-forward. The simulated arm
+does the same, once per physics substep: the position servos of ``mjcf/panda.xml`` track a
+reference that moves toward the latest IK target. Profiles (``TaskConfig.servo_profile``):
+
+* ``"velocity_acceleration"`` (default): |reference velocity| <= ``FRANKA_MAX_JOINT_VEL`` and
+  |reference acceleration| <= ``FRANKA_MAX_JOINT_ACC``, braking early enough to stop on the
+  target (a time-optimal second-order rate limiter per joint; in discrete time it overshoots
+  a fixed target by < 1e-4 rad and settles on it). The actuators get ``q_ref + (kv/kp) v_ref``,
+  i.e. the force ``kp (q_ref - q) + kv (v_ref - qdot)``: a PD tracking controller
+  (``TaskModel.servo_ctrl``).
+* ``"velocity"``: |reference velocity| <= ``FRANKA_MAX_JOINT_VEL`` only, no feed-forward (a
+  velocity that jumps to its limit would kick the arm).
+* ``"step"``: the target is applied at once (the arm before 2026-12-15).
+
+Measured (bench/bench_tracking.py, BENCHMARKS.md "Arm tracking"): with either limited profile
+every benchmark goal settles within 1 mm / 0.5 deg in <= 0.3 s with no torque-limit chatter.
+The default also never touches a torque limit and delivers more of each commanded increment
+(the policy's action moves the *measured* pose, paper Eq. 5, so lag is lost motion): yaw
+actions of 0.2 deliver 108 %, x actions of 0.3 87 % (velocity profile: 93 % and 72 %).
+
+Why a generator at all: fed as steps, a 2 cm / 0.1 rad command asked the servos for several
+times their torque limit; clamped, with damping gains far above what a 5 ms step integrates
+explicitly, the torque flipped between +limit and -limit every substep and the mean position
+froze (a dead band the real arm does not have). ``mjcf/panda.xml``'s gains remove the chatter;
+the generator keeps the commanded motion within Franka's limits.
+
+The state is the reference position and velocity. Pure functions of arrays: ``xp`` is
+``numpy`` (C MuJoCo, the simulated robot) or ``jax.numpy`` (MJX, under jit). Units: rad,
+rad/s, rad/s^2, s.
+"""
+from __future__ import annotations
+
+from typing import NamedTuple
+
+# Franka Emika Panda joint limits (Franka Control Interface documentation, "Limits for Panda").
+SERVO_PROFILES = ("velocity", "velocity_acceleration", "step")
+FRANKA_MAX_JOINT_VEL = (2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61)   # rad/s
+FRANKA_MAX_JOINT_ACC = (15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0)        # rad/s^2
+FRANKA_MAX_JOINT_TORQUE = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)     # N m
+
+
+class ServoReference(NamedTuple):
+    """Reference joint positions (7,) rad and velocities (7,) rad/s."""
+
+    position: object
+    velocity: object
+
+
+def at_rest(q, xp) -> ServoReference:
+    """A reference holding ``q`` (a reset, or a stop)."""
+    q = xp.asarray(q)
+    return ServoReference(q, xp.zeros_like(q))
+
+
+def advance(ref: ServoReference, q_target, dt: float, v_max, a_max, xp) -> ServoReference:
+    """One substep of ``dt`` s toward ``q_target`` within ``v_max`` and ``a_max`` (per joint).
+
+    ``a_max=None``: velocity limit only (the reference moves at up to ``v_max`` and lands on
+    the target; its acceleration is bounded by the servo and the torque limits instead).
+
+    The braking speed ``v_stop`` is the largest speed from which decelerating at ``a_max``
+    in steps of ``dt`` still stops on the target: distance ``v dt / 2 + v^2 / (2 a)``. The
+    velocity moves toward ``sign(e) min(v_max, v_stop, |e| / dt)`` by at most ``a_max dt``,
+    so the acceleration limit holds exactly and the last steps land on the target.
+    """
+    v_max = xp.asarray(v_max)
+    e = q_target - ref.position
+    if a_max is None:
+        step = xp.clip(e, -v_max * dt, v_max * dt)
+        return ServoReference(ref.position + step, step / dt)
+    a_max = xp.asarray(a_max)
+    ad = a_max * dt
+    v_stop = ad * (xp.sqrt(0.25 + 2.0 * xp.abs(e) / (ad * dt)) - 0.5)
+    v_des = xp.sign(e) * xp.minimum(xp.minimum(v_max, v_stop), xp.abs(e) / dt)
+    v = ref.velocity + xp.clip(v_des - ref.velocity, -ad, ad)
+    position = ref.position + v * dt
+    velocity = v
+    return ServoReference(position, velocity)

@@ -1,0 +1,84 @@
+"""The joint motion generator (pushjax.servo) and the servo gains of mjcf/panda.xml."""
+import jax.numpy as jnp
+import mujoco
+import numpy as np
+import pytest
+
+from pushjax import servo
+
+V = np.asarray(servo.FRANKA_MAX_JOINT_VEL)
+A = np.asarray(servo.FRANKA_MAX_JOINT_ACC)
+DT = 0.005
+
+
+def _run(target, a_max, steps=400, xp=np):
+    ref = servo.at_rest(xp.zeros(7), xp)
+    pos, vel = [np.asarray(ref.position)], [np.asarray(ref.velocity)]
+    for _ in range(steps):
+        ref = servo.advance(ref, xp.asarray(target), DT, V, a_max, xp)
+        pos.append(np.asarray(ref.position))
+        vel.append(np.asarray(ref.velocity))
+    return np.array(pos), np.array(vel)
+
+
+@pytest.mark.parametrize("distance", [0.001, 0.021, 0.3, 2.0])
+def test_velocity_profile_respects_franka_velocity_limits_and_lands(distance):
+    target = np.array([distance, -distance, distance, -distance, distance, -distance, distance])
+    pos, vel = _run(target, None)
+    assert np.all(np.abs(np.diff(pos, axis=0)) <= V * DT + 1e-12)
+    np.testing.assert_allclose(pos[-1], target, atol=1e-12)
+    assert np.all(np.abs(pos - 0) <= np.abs(target) + 1e-12)  # never beyond the target
+
+
+@pytest.mark.parametrize("distance", [0.001, 0.021, 0.3, 2.0])
+def test_acceleration_profile_respects_both_limits_and_settles(distance):
+    target = np.full(7, distance)
+    pos, vel = _run(target, A)
+    acc = np.diff(vel, axis=0) / DT
+    assert np.all(np.abs(vel) <= V + 1e-9)
+    assert np.all(np.abs(acc) <= A * (1 + 1e-9))
+    assert np.max(pos - target) < 1e-4          # overshoot bound stated in the docstring
+    np.testing.assert_allclose(pos[-1], target, atol=1e-9)
+
+
+def test_acceleration_profile_is_time_optimal_for_a_long_move():
+    # 2 rad on joint 1 (2.175 rad/s, 15 rad/s^2): accelerate 0.145 s, cruise, brake: ~1.06 s.
+    pos, _ = _run(np.full(7, 2.0), A)
+    arrive = np.argmax(np.abs(pos[:, 0] - 2.0) < 1e-6) * DT
+    assert 2.0 / 2.175 + 2.175 / 15 - 0.01 <= arrive <= 2.0 / 2.175 + 2.175 / 15 + 0.03
+
+
+def test_numpy_and_jax_agree():
+    target = np.array([0.3, -0.02, 0.5, -1.0, 0.01, 0.2, -0.4])
+    for a_max in (None, A):
+        p_np, _ = _run(target, a_max, steps=60)
+        p_jx, _ = _run(target, a_max, steps=60, xp=jnp)
+        np.testing.assert_allclose(p_np, p_jx, atol=2e-5)
+
+
+def test_servo_damping_is_integrable_at_every_workspace_posture():
+    """kv * h / I < 1 for every arm joint at the IK postures of a grid over the end-effector
+    workspace (all yaws) and at the ready pose: a servo clamped at its force limit cannot jump
+    across its unclamped band in one step (the cause of the old chatter, which needs > 2)."""
+    import jax
+    from pushjax.config import EnvConfig
+    from pushjax.mjx_env import READY_Q, TaskModel
+
+    core = TaskModel(EnvConfig())
+    m, ids, t = core.scene.model, core.ids, core.task_cfg
+    solve = jax.jit(jax.vmap(lambda p, yaw: core.kin.solve(jnp.asarray(core.q_home), p, yaw,
+                                                           jnp.asarray(core.q_home), iterations=100)))
+    xs, ys, yaws = np.meshgrid(np.linspace(*t.ee_x_range_m, 5), np.linspace(*t.ee_y_range_m, 5),
+                               np.linspace(-t.yaw_limit_rad, t.yaw_limit_rad, 5))
+    p = np.stack([xs.ravel(), ys.ravel(), np.full(xs.size, t.pusher_height_m)], 1)
+    postures = np.vstack([np.asarray(solve(jnp.asarray(p), jnp.asarray(yaws.ravel()))), READY_Q])
+    d = mujoco.MjData(m)
+    M = np.zeros((m.nv, m.nv))
+    kv = -m.actuator_biasprm[ids.arm_ctrl, 2]
+    worst = np.zeros(7)
+    for q in postures:
+        d.qpos[ids.arm_qpos_adr] = q
+        mujoco.mj_forward(m, d)
+        mujoco.mj_fullM(m, d, M)
+        worst = np.maximum(worst, kv * m.opt.timestep / np.diag(M)[ids.arm_dof_adr])
+    assert np.all(worst < 1.0), worst
