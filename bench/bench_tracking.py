@@ -9,7 +9,8 @@ Per arm (servo gains in mjcf/panda.xml) and motion-generator profile (pushjax.se
 policy's rate limits (2 cm and 0.1 rad per tick) from the previous goal and held 1 s; the
 settled error (median / p95 / max, mm and deg), the settling time, substeps at a torque limit
 and limit-to-limit torque flips (chatter). Plus, on the C MuJoCo env, the fraction of the
-commanded yaw that yaw-only actions of 0.2 deliver over 30 steps.
+commanded motion that constant actions deliver (yaw 0.2 over 30 steps, yaw 1.0 over 10,
+x 0.3 and y -0.3 over 30).
 
 Targets (issue 13): every goal within 1 mm and 0.5 deg inside 0.5 s, no torque-limit chatter,
 yaw actions of 0.2 deliver >= 90 % of the commanded yaw.
@@ -87,8 +88,10 @@ def main() -> int:
                     def factory():
                         e = MujocoPushEnv(cfg, core=core)
                         return e
-                    row["yaw_delivered_at_0.2"] = arm_tracking.yaw_delivery(factory, 0.2)
-                    row["yaw_delivered_at_1.0"] = arm_tracking.yaw_delivery(factory, 1.0, steps=10)
+                    row["yaw_delivered_at_0.2"] = arm_tracking.delivery(factory, [0, 0, 0.2])
+                    row["yaw_delivered_at_1.0"] = arm_tracking.delivery(factory, [0, 0, 1.0], steps=10)
+                    row["x_delivered_at_0.3"] = arm_tracking.delivery(factory, [0.3, 0, 0])
+                    row["y_delivered_at_-0.3"] = arm_tracking.delivery(factory, [0, -0.3, 0])
                 print(json.dumps(row), flush=True)
                 rows.append(row)
     if a.json:
