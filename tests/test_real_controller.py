@@ -31,8 +31,8 @@ def _rot_err(Ra, Rb):
 
 @pytest.mark.parametrize("target,yaw", [((0.5, 0.3, 0.015), 0.0), ((0.45, -0.1, 0.015), 0.5),
                                         ((0.62, 0.1, 0.015), -0.8), ((0.35, 0.2, 0.05), 1.2)])
-def test_mink_matches_jax_ik(ctrl, kin, target, yaw):
-    q_mink = ctrl.solve(READY_Q, np.array(target), down_rotation_np(yaw))
+def test_solve_matches_jax_ik(ctrl, kin, target, yaw):
+    q_mink = ctrl.solve(READY_Q, np.array(target), down_rotation_np(yaw))   # converged IK (numpy port)
     kin, solve = kin
     q_jax = np.asarray(solve(jnp.asarray(READY_Q), jnp.asarray(target), yaw, jnp.asarray(READY_Q)))
     p_m, R_m = ctrl.fk(q_mink)

@@ -28,13 +28,12 @@ def test_latency_delays_commands(core):
     r = SimFranka(core=core, latency_ticks=2)
     q0 = r.read_joints()
     q1 = q0 + np.array([0.05, 0, 0, 0, 0, 0, 0])
-    ctrl = r.ids.arm_ctrl
     r.command_joints(q1)
-    assert np.allclose(r.data.ctrl[ctrl], q0)         # tick 1: old target
+    assert np.allclose(r.joint_target, q0)         # tick 1: old target
     r.command_joints(q1)
-    assert np.allclose(r.data.ctrl[ctrl], q0)         # tick 2: old target
+    assert np.allclose(r.joint_target, q0)         # tick 2: old target
     r.command_joints(q1)
-    assert np.allclose(r.data.ctrl[ctrl], q1)         # tick 3: the first command arrives
+    assert np.allclose(r.joint_target, q1)         # tick 3: the first command arrives
     assert r.ticks == 3 and r.time == pytest.approx(0.15, abs=1e-9)
 
 
@@ -42,7 +41,8 @@ def test_zero_latency_applies_now(sim):
     sim.reset_to(sim.core.q_home)
     q1 = sim.read_joints() + 0.02
     sim.command_joints(q1)
-    assert np.allclose(sim.data.ctrl[sim.ids.arm_ctrl], np.clip(q1, *sim.model.actuator_ctrlrange[sim.ids.arm_ctrl].T))
+    assert np.allclose(sim.joint_target, np.clip(q1, *sim.model.actuator_ctrlrange[sim.ids.arm_ctrl].T))
+    assert np.all(np.abs(sim.read_joints() - q1) < np.abs(q1 - sim.core.q_home))  # and moves toward it
 
 
 def test_joint_noise(core):

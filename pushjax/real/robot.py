@@ -155,6 +155,11 @@ class SimFranka:
         if not np.all(np.isfinite(self.data.qpos)):
             raise RobotError("simulation became unstable (non-finite state)")
 
+    @property
+    def joint_target(self) -> np.ndarray:
+        """The joint target (7,) rad the motion generator is moving toward now (after latency)."""
+        return self._target.copy()
+
     def _apply(self, q) -> None:
         lo, hi = self.model.actuator_ctrlrange[self.ids.arm_ctrl].T
         self._target = np.clip(q, lo, hi)
