@@ -70,12 +70,19 @@ def test_mjx_and_c_mujoco_agree_over_a_short_horizon(mjx_env):
     obs_c = c.reset(jax.random.split(key)[1])
     target = np.asarray(cfg.task.target_xy_m)
     np.testing.assert_allclose(np.asarray(s.obs), obs_c, atol=1e-4)
-    for _ in range(12):
+    for _ in range(10):
         a = scripted_action(obs_c, target, cfg.task, np)
         s = step(s, jnp.asarray(a, jnp.float32))
         obs_c, _, info = c.step(a)
-    # Pusher and object positions (m) and yaw agree to a few mm after 0.6 s with contact.
-    np.testing.assert_allclose(np.asarray(s.obs), obs_c, atol=4e-3)
+    assert info.contact  # the last steps push the object
+    # After 0.5 s, the last two of them pushing: the pusher (m) and yaw agree to well under a
+    # millimetre, the pushed object to a few mm. Pushing is chaotic: float32 MJX and float64
+    # C MuJoCo drift apart by ~15-30 % of the distance pushed (NOTES.md, fifth session), so a
+    # longer horizon compares statistics (tests/test_eval.py), not trajectories.
+    obs_m = np.asarray(s.obs)
+    np.testing.assert_allclose(obs_m[5:7], obs_c[5:7], atol=1e-3)
+    np.testing.assert_allclose(obs_m[2], obs_c[2], atol=1e-3)
+    np.testing.assert_allclose(obs_m[3:5], obs_c[3:5], atol=6e-3)
 
 
 def test_shaping_term_is_logged_in_a_wrapped_rollout():
