@@ -6,20 +6,27 @@
   python train.py --reward baseline --seed 1
   python train.py --resume runs/contact-s0      # continue a killed run
   python train.py --resume runs/contact-s0 --total-steps 960000 --epochs 12   # extend a finished one
+  python train.py --preset fast --seed 3 --print-config   # show the configuration, train nothing
 
 Every option defaults to the paper where the paper gives a value (SAC: batch 100, lr 1e-3,
 buffer 1e6, discount 0.99, polyak 0.995, alpha 0.2; 150 epochs x 20,000 steps; 50
 evaluation episodes per epoch). A preset replaces the defaults; options given on the
-command line override the preset.
+command line override the preset. Options must be spelled out (--num-env is an error, not
+--num-envs). Ctrl-C stops a run at once (exit code 130) and says how to resume it.
 """
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import json
 import os
 import pathlib
+import signal
+import socket
 import sys
+import threading
 import time
+from typing import Callable
 
 PROCESS_START = time.time()  # metrics' wall_s counts from here: imports, model load, compile, training
 
@@ -30,9 +37,12 @@ PRESETS = {
     # networks; BENCHMARKS.md), which on the GPU are bound by latency, not by the batch.
     # success_bonus, progress shaping: Eq. 6 pays ~0 for leaning on the object, as much as for
     # pushing it, so nothing but the rare success tells the learner to move it; see README.
+    # critic_layer_norm (since 2026-12-15, the arm that tracks): on the new arm seed 0 without it
+    # stayed at 0 % for 641k steps, with it reached 100 % at 322k (CPU, BENCHMARKS.md); on the
+    # old arm it reached >= 95 % sooner in 3 of 3 seeds and removed the collapse to 0.
     "fast": dict(num_envs=256, total_steps=600_000, epochs=15, batch_size=256, grad_updates_per_step=32,
                  learning_rate=1e-3, min_replay_size=4096, hidden_sizes=(128, 128), success_bonus=50.0,
-                 progress_shaping_per_m=30.0),
+                 progress_shaping_per_m=30.0, critic_layer_norm=True),
     # CPU: finishes in a few minutes on 2 cores (Warp backend); proves the pipeline, not the result.
     "smoke": dict(num_envs=16, total_steps=4_000, epochs=2, eval_episodes=8, batch_size=64,
                   grad_updates_per_step=1, min_replay_size=256, hidden_sizes=(64, 64)),
@@ -71,8 +81,19 @@ def _sizes(text: str) -> tuple[int, ...]:
     return sizes
 
 
+EXIT_USAGE = 2
+EXIT_INTERRUPTED = 130  # 128 + SIGINT, what shells report for Ctrl-C
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line instead of usage + message
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see --help)\n")
+
+
 def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    # allow_abbrev=False: a misspelt option (--num-env) is an error, never another option.
+    p = _Parser(prog="train.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter,
+                allow_abbrev=False)
     p.add_argument("--preset", choices=sorted(PRESETS), default=None,
                    help="a bundle of settings: paper (default), fast (GPU), smoke (CPU, minutes)")
     p.add_argument("--reward", choices=("contact", "baseline"), default="contact",
@@ -112,6 +133,9 @@ def parser() -> argparse.ArgumentParser:
                    help="MJX physics backend (auto: warp if installed, else jax)")
     p.add_argument("--devices", type=_positive_int, help="local devices to use (default: all)")
     p.add_argument("--quiet", action="store_true", help="no per-epoch progress lines")
+    p.add_argument("--print-config", action="store_true",
+                   help="print the resolved configuration as JSON (the 'config' of RUN/config.json and of "
+                        "checkpoints) and exit without training")
     p.add_argument("--no-compile-cache", action="store_true",
                    help="on a GPU, do not keep compiled programs in ~/.cache/pushjax/xla (or "
                         "$JAX_COMPILATION_CACHE_DIR); a second run with the same shapes then recompiles")
@@ -163,7 +187,7 @@ def extend_for_resume(cfg, args):
     from pushjax.config import ConfigError  # noqa: PLC0415
 
     fresh = parser().parse_args([])
-    allowed = {"resume", "total_steps", "epochs", "quiet", "no_compile_cache", "impl"}
+    allowed = {"resume", "total_steps", "epochs", "quiet", "no_compile_cache", "impl", "print_config"}
     extra = [k for k, v in vars(args).items() if k not in allowed and v != getattr(fresh, k)]
     if extra:
         names = ", ".join("--" + k.replace("_", "-") for k in sorted(extra))
@@ -191,49 +215,170 @@ def enable_compile_cache(jax, *, disabled: bool) -> str | None:
     return path
 
 
-def main(argv=None) -> int:
+def default_out(cfg) -> pathlib.Path:
+    """runs/<reward>-s<seed>-<local time>."""
+    return pathlib.Path("runs") / f"{cfg.env.task.reward}-s{cfg.seed}-{time.strftime('%Y%m%d-%H%M%S')}"
+
+
+def resumed_config(run_dir: pathlib.Path):
+    """The TrainConfig of the last checkpoint of a run directory (metadata only: no learner
+    state, no environment). Raises ConfigError with a one-line message."""
+    from pushjax.config import ConfigError, train_config_from_dict  # noqa: PLC0415
+    from pushjax.training import checkpoint as ckpt  # noqa: PLC0415
+
+    try:
+        meta = ckpt.read_meta(run_dir / "last")
+        return train_config_from_dict(meta["config"])
+    except ckpt.CheckpointError as exc:
+        raise ConfigError(str(exc)) from None
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"checkpoint {run_dir / 'last'}: its configuration does not parse ({exc})") from None
+
+
+def run_config(args):
+    """(validated TrainConfig, run directory) of this command line, building nothing.
+    Raises ConfigError (one line) for a bad configuration or a run directory in the way."""
+    from pushjax.config import ConfigError  # noqa: PLC0415
+
+    if args.resume is not None:
+        cfg = extend_for_resume(resumed_config(args.resume), args)
+        learner = args.resume / "last" / "learner_state.pkl"  # pushjax.training.checkpoint.LEARNER
+        if not args.print_config and not learner.is_file():
+            raise ConfigError(f"checkpoint {learner.parent}: learner-state file {learner.name} is missing "
+                              "(a policy-only checkpoint cannot be resumed)")
+        return cfg, args.resume
+    cfg = build_config(args).validate()
+    out = args.out or default_out(cfg)
+    if args.print_config:
+        return cfg, out
+    if (out / "last").exists():
+        raise ConfigError(f"{out} already holds a run; use --resume {out} or another --out")
+    if (out / "metrics.jsonl").exists():  # killed before its first checkpoint: nothing to resume
+        raise ConfigError(f"{out} holds the log of a run that stopped before its first checkpoint; "
+                          f"use another --out (or delete {out})")
+    return cfg, out
+
+
+def print_config(args) -> int:
+    """--print-config: the configuration as JSON on stdout, exactly the ``config`` that
+    RUN/config.json and every checkpoint.json hold (``pushjax.config.to_dict``); imports no
+    JAX unless --resume has to read a checkpoint."""
+    from pushjax.config import ConfigError, to_dict  # noqa: PLC0415
+
+    try:
+        cfg, _ = run_config(args)
+    except ConfigError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    print(json.dumps(to_dict(cfg), indent=2))
+    return 0
+
+
+def interrupt_message(out: pathlib.Path | None) -> str:
+    """What to tell the user after Ctrl-C: how to resume, or that there is nothing to resume."""
+    if out is None:
+        return "interrupted before the run started"
+    if (out / "last" / "checkpoint.json").is_file():
+        return f"interrupted: resume with python train.py --resume {out}"
+    return (f"interrupted before the first checkpoint of {out}: nothing to resume; "
+            f"start again with another --out (or delete {out})")
+
+
+def _train(args, cfg, out: pathlib.Path):
+    """Set up JAX (compile cache, notes on stderr) and run ``sac.train``."""
+    from pushjax.training import sac  # noqa: PLC0415
+    import jax  # noqa: PLC0415
+
+    cache = enable_compile_cache(jax, disabled=args.no_compile_cache)
+    if jax.default_backend() == "cpu" and args.preset != "smoke" and cfg.total_steps > 100_000:
+        print(f"note: no GPU found (JAX backend: cpu). {cfg.total_steps:,} steps will take a long time "
+              "here; for a run of a few minutes use: python train.py --preset smoke", file=sys.stderr)
+    print(f"run directory: {out}  (devices: {cfg.devices or jax.local_device_count()} x "
+          f"{jax.devices()[0].device_kind}; reward {cfg.env.task.reward}; {cfg.num_envs} envs; "
+          f"alpha {'auto' if cfg.sac.alpha is None else cfg.sac.alpha})", file=sys.stderr, flush=True)
+    if cache:
+        print(f"compile cache: {cache}", file=sys.stderr)
+    return sac.train(cfg, out, resume_dir=args.resume, quiet=args.quiet, started_at=PROCESS_START)
+
+
+def main(argv=None, on_run_dir: Callable[[pathlib.Path], None] | None = None) -> int:
+    """The command line; returns the exit code (0 done, 2 bad input, 130 interrupted).
+    ``on_run_dir(path)`` is told the run directory as soon as it is known."""
     args = parser().parse_args(argv)
+    if args.print_config:
+        return print_config(args)
     os.environ.setdefault("XLA_PYTHON_CLIENT_PREALLOCATE", "false")
+    out = None
     try:
         from pushjax.config import ConfigError  # noqa: PLC0415
         from pushjax.scene import ObjectFileError  # noqa: PLC0415
         from pushjax.training import checkpoint as ckpt  # noqa: PLC0415
-        from pushjax.training import sac  # noqa: PLC0415
-        import jax  # noqa: PLC0415
 
-        if args.resume is not None:
-            rdir = args.resume
-            cfg, meta, _ = sac.resume_point(rdir)
-            cfg = extend_for_resume(cfg, args)
-            out = rdir
-        else:
-            cfg = build_config(args).validate()
-            out = args.out or pathlib.Path("runs") / f"{cfg.env.task.reward}-s{cfg.seed}-{time.strftime('%Y%m%d-%H%M%S')}"
-            if (out / "last").exists():
-                raise ConfigError(f"{out} already holds a run; use --resume {out} or another --out")
-            if (out / "metrics.jsonl").exists():  # killed before its first checkpoint: nothing to resume
-                raise ConfigError(f"{out} holds the log of a run that stopped before its first checkpoint; "
-                                  f"use another --out (or delete {out})")
-        cache = enable_compile_cache(jax, disabled=args.no_compile_cache)
-        if jax.default_backend() == "cpu" and args.preset != "smoke" and cfg.total_steps > 100_000:
-            print(f"note: no GPU found (JAX backend: cpu). {cfg.total_steps:,} steps will take a long time "
-                  "here; for a run of a few minutes use: python train.py --preset smoke", file=sys.stderr)
-        print(f"run directory: {out}  (devices: {cfg.devices or jax.local_device_count()} x "
-              f"{jax.devices()[0].device_kind}; reward {cfg.env.task.reward}; {cfg.num_envs} envs; "
-              f"alpha {'auto' if cfg.sac.alpha is None else cfg.sac.alpha})", file=sys.stderr)
-        if cache:
-            print(f"compile cache: {cache}", file=sys.stderr)
-        result = sac.train(cfg, out, resume_dir=args.resume, quiet=args.quiet, started_at=PROCESS_START)
+        cfg, out = run_config(args)
+        if on_run_dir is not None:
+            on_run_dir(out)
+        result = _train(args, cfg, out)
     except (ConfigError, ObjectFileError, ckpt.CheckpointError) as exc:
         print(f"error: {exc}", file=sys.stderr)
-        return 2
+        return EXIT_USAGE
     except KeyboardInterrupt:
-        print(f"\ninterrupted: resume with python train.py --resume {out}", file=sys.stderr)
-        return 130
+        print(f"\n{interrupt_message(out)}", file=sys.stderr)
+        return EXIT_INTERRUPTED
     print(f"done: success {result.final_success_rate:.2f} after {result.env_steps:,} steps in "
           f"{result.wall_s / 60:.1f} min; policy in {result.run_dir / 'final'}", file=sys.stderr)
     return 0
 
 
+class InterruptWatch:
+    """Ctrl-C that always ends the process within a moment.
+
+    Python turns SIGINT into KeyboardInterrupt only when the main thread runs Python code,
+    which it may not do for minutes inside a compiled JAX/Warp call, and even then the
+    interpreter's exit waits on threads that JAX and Warp leave running. Instead the signal
+    wakes this helper thread (``signal.set_wakeup_fd``), which prints where the run stands
+    and ends the process with ``os._exit(130)``. What was written stays whole: metrics.jsonl
+    is appended and closed per epoch, checkpoint files are renamed into place one by one
+    (a stop in the middle of saving RUN/last can leave its new policy with its old metadata)."""
+
+    def __init__(self):
+        self.run_dir: pathlib.Path | None = None
+        self._read, self._write = socket.socketpair()
+        self._write.setblocking(False)
+
+    def install(self) -> "InterruptWatch":
+        signal.signal(signal.SIGINT, lambda signum, frame: None)  # the helper thread acts
+        signal.set_wakeup_fd(self._write.fileno(), warn_on_full_buffer=False)
+        threading.Thread(target=self._wait, name="train-interrupt", daemon=True).start()
+        return self
+
+    def _wait(self) -> None:
+        while True:
+            data = self._read.recv(64)
+            if signal.SIGINT in data:
+                self.exit()
+
+    def exit(self) -> None:
+        """Print the resume hint, flush, and end the process (code 130) at once."""
+        try:
+            sys.stdout.flush()
+            print(f"\n{interrupt_message(self.run_dir)}", file=sys.stderr, flush=True)
+        finally:
+            os._exit(EXIT_INTERRUPTED)
+
+    def set_run_dir(self, path: pathlib.Path) -> None:
+        self.run_dir = path
+
+
+def cli() -> int:
+    """``python train.py``: main() with the Ctrl-C watch installed."""
+    watch = InterruptWatch().install()
+    code = main(on_run_dir=watch.set_run_dir)
+    if code == EXIT_INTERRUPTED:  # a KeyboardInterrupt got through: do not wait on threads either
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
+    return code
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(cli())

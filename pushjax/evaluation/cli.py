@@ -47,6 +47,7 @@ EPILOG = """\
 examples:
   eval.py --policy scripted
   eval.py --checkpoint checkpoints/contact --json runs/contact.json
+  eval.py --checkpoint runs/contact-s0          # a training run: its best/ (else final/, last/)
   eval.py --compare checkpoints/contact checkpoints/baseline scripted --out runs/table2
   eval.py --checkpoint CKPT --object-xml my_box.xml --objects block
   eval.py --policy scripted --backend mjx --episodes 50
@@ -58,13 +59,17 @@ exit codes: 0 ok, 2 bad input (one-line message on stderr)."""
 
 
 def build_parser() -> argparse.ArgumentParser:
+    # allow_abbrev=False: a misspelt option (--episode) is an error, never another option.
     p = _Parser(prog=PROG, description=DESCRIPTION, epilog=EPILOG,
-                formatter_class=argparse.RawDescriptionHelpFormatter)
+                formatter_class=argparse.RawDescriptionHelpFormatter, allow_abbrev=False)
     who = p.add_argument_group("policy (exactly one)")
-    who.add_argument("--checkpoint", metavar="DIR", help="checkpoint directory (pushjax.training.checkpoint)")
+    who.add_argument("--checkpoint", metavar="DIR",
+                     help="checkpoint directory (pushjax.training.checkpoint), or a training run "
+                          "directory: its best/ checkpoint, else final/, else last/")
     who.add_argument("--policy", choices=["scripted"], help="the scripted reference pusher")
     who.add_argument("--compare", nargs="+", metavar="CKPT",
-                     help="several checkpoint directories and/or 'scripted', side by side (paper Table 2 layout)")
+                     help="several checkpoint or run directories and/or 'scripted', side by side "
+                          "(paper Table 2 layout)")
     what = p.add_argument_group("objects and episodes")
     what.add_argument("--objects", nargs="+", metavar="NAME",
                       help=f"built-in objects to evaluate (default: all of {', '.join(BUILTIN_OBJECTS)}; "
@@ -150,9 +155,8 @@ def _policy_specs(args) -> list[str]:
     given = [x for x in (args.checkpoint, args.policy, args.compare) if x]
     if len(given) != 1:
         raise UsageError("give exactly one of --checkpoint DIR, --policy scripted, --compare CKPT [CKPT ...]")
-    if args.compare:
-        return list(args.compare)
-    return [args.checkpoint or args.policy]
+    specs = list(args.compare) if args.compare else [args.checkpoint or args.policy]
+    return [s if s == "scripted" else resolve_checkpoint(s) for s in specs]
 
 
 def _object_specs(args) -> list[ObjectSpec]:
@@ -179,6 +183,36 @@ def _object_specs(args) -> list[ObjectSpec]:
 
 
 RUN_SUBDIRS = ("final", "best", "last")  # train.py's checkpoint directories inside a run
+# What --checkpoint RUN loads: the first of these a run directory holds, and what it is.
+RUN_PREFERENCE = (("best", "best evaluation"), ("final", "end of training"), ("last", "latest checkpoint"))
+
+
+def resolve_checkpoint(path: str) -> str:
+    """The checkpoint directory to load for ``path``: ``path`` itself when it is a checkpoint
+    (or not a directory at all: loading then says what is wrong), else, for a training run
+    directory, ``RUN/best``, ``RUN/final`` or ``RUN/last`` (the first that exists), announced
+    on stderr. Raises UsageError for a directory that is neither."""
+    from pushjax.training.checkpoint import META, read_meta
+
+    p = pathlib.Path(path)
+    if not p.is_dir() or (p / META).exists():
+        return path
+    for sub, what in RUN_PREFERENCE:
+        if (p / sub / META).is_file():
+            chosen = p / sub
+            print(f"using {chosen} ({what}: {_checkpoint_summary(read_meta(chosen))})", file=sys.stderr)
+            return str(chosen)
+    raise UsageError(f"{p} is neither a checkpoint (no {META}) nor a training run directory (no "
+                     f"{'/, '.join(s for s, _ in RUN_PREFERENCE)}/ checkpoint); pass RUN/final or RUN/best")
+
+
+def _checkpoint_summary(meta: dict) -> str:
+    """'success 0.84 at epoch 12, 240,000 env steps' from a checkpoint's metadata."""
+    rate = meta.get("success_rate")
+    success = f"success {rate:.2f}" if isinstance(rate, (int, float)) else "success rate not recorded"
+    steps = meta.get("env_steps")
+    steps = f"{steps:,}" if isinstance(steps, int) else "?"
+    return f"{success} at epoch {meta.get('epoch', '?')}, {steps} env steps"
 
 
 def method_name(checkpoint: str) -> str:
