@@ -326,6 +326,10 @@ def main(argv=None, on_run_dir: Callable[[pathlib.Path], None] | None = None) ->
         return EXIT_INTERRUPTED
     print(f"done: success {result.final_success_rate:.2f} after {result.env_steps:,} steps in "
           f"{result.wall_s / 60:.1f} min; policy in {result.run_dir / 'final'}", file=sys.stderr)
+    if args.preset == "smoke":
+        print("(the smoke preset checks the pipeline in minutes; it is far too short to learn, so 0.00 "
+              "is expected. A policy that pushes: python train.py --preset fast, on a GPU)", file=sys.stderr)
+    print(f"next: python eval.py --checkpoint {result.run_dir / 'final'}", file=sys.stderr)
     return 0
 
 

@@ -59,6 +59,18 @@ def resolve_impl(impl: str) -> str:
     return impl
 
 
+def _quiet_solver_warnings(mx):
+    """MJX-Warp prints "solver / linesearch iterations limit reached" whenever a world's Newton
+    solve uses all its iterations (MJX-JAX and C MuJoCo run the same fixed counts silently; with
+    the arm's faster pushes a smoke run printed thousands of these lines). Those two bits are
+    cleared; the buffer-overflow warnings (contacts, constraint rows) stay on."""
+    import mujoco.mjx.third_party.mujoco_warp as mjw
+
+    opt = mx.opt._impl
+    bits = int(mjw.OverflowType.ITERATIONS) | int(mjw.OverflowType.LS_ITERATIONS)
+    return mx.replace(opt=mx.opt.replace(_impl=opt.replace(warn_overflow=int(opt.warn_overflow) & ~bits)))
+
+
 def metric_names(cfg: EnvConfig) -> tuple[str, ...]:
     # The reward terms, as the shared task definition returns them for this configuration
     # (evaluated once on a dummy view, so the names cannot drift from pushjax.task).
@@ -152,6 +164,8 @@ class PushEnv(Env):
         m = self.core.scene.model
         self._mj_model = m
         self.mx = mjx.put_model(m, impl=self.impl)
+        if self.impl == "warp":
+            self.mx = _quiet_solver_warnings(self.mx)
         self._nominal = randomization.nominal_fields(self.mx)
         self._metric_names = metric_names(cfg)
         self._sensor_adr = tuple(int(a) for a in self.core.ids.contact_sensor_adr)

@@ -119,3 +119,16 @@ def test_a_scripted_push_reads_as_contact_on_c_mujoco():
         if done:
             break
     assert pushing >= 10 and touching >= 0.9 * pushing
+
+
+def test_warp_solver_iteration_warnings_are_off_buffer_warnings_on(mjx_env):
+    """MJX-Warp's per-call "iterations limit reached" prints are silenced; contact and
+    constraint-buffer overflow warnings stay on."""
+    if mjx_env.impl != "warp":
+        pytest.skip("MJX-Warp only")
+    import mujoco.mjx.third_party.mujoco_warp as mjw
+
+    flags = int(mjx_env.mx.opt._impl.warn_overflow)
+    assert not flags & int(mjw.OverflowType.ITERATIONS)
+    assert not flags & int(mjw.OverflowType.LS_ITERATIONS)
+    assert flags & int(mjw.OverflowType.NEFC) and flags & int(mjw.OverflowType.NARROWPHASE)
