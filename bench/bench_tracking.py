@@ -26,6 +26,8 @@ import time
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent.parent))
 
+from pushjax.servo import SERVO_PROFILES  # noqa: E402  (numpy-free, no JAX import)
+
 # The arm before 2026-12-15: servo gains (kp, kv) per joint, targets applied as steps.
 PREVIOUS_GAINS = ((4500, 450), (4500, 450), (3500, 350), (3500, 350), (2000, 200), (2000, 200), (2000, 200))
 ARMS = {"shipped": None, "previous": PREVIOUS_GAINS}
@@ -44,7 +46,7 @@ def main() -> int:
     p.add_argument("--arms", nargs="+", default=["shipped"], choices=sorted(ARMS),
                    help="servo gains: shipped (mjcf/panda.xml) or previous (before 2026-12-15)")
     p.add_argument("--profiles", nargs="+", default=None,
-                   choices=("velocity", "velocity_acceleration", "step"),
+                   choices=SERVO_PROFILES,
                    help="motion-generator profiles (default: the shipped one; 'step' for the previous arm)")
     p.add_argument("--backends", nargs="+", default=["mujoco", "mjx"], choices=("mujoco", "mjx"))
     p.add_argument("--impl", default="auto", choices=("auto", "jax", "warp"), help="MJX backend")

@@ -5,7 +5,7 @@ commands toward its goal ``(x, y, yaw)`` at the policy's rate limits (``task.max
 ``task.max_dyaw_rad`` per 50 ms tick), then holds the goal for ``hold_ticks``. Every tick
 runs exactly what the environments run: the JAX IK from the measured joints
 (``TaskModel.joint_targets``), the joint motion generator per substep
-(``TaskModel.servo_advance``) and the physics. Goals cover the workspace at pusher height
+(``TaskModel.servo_substep``) and the physics. Goals cover the workspace at pusher height
 with yaws 0, +-0.75 and +-1.5 rad, so small and large yaw steps both occur.
 
 Measured per trial: the settled error at the end of the hold (xy mm, yaw deg), the settling
@@ -116,8 +116,7 @@ def run_mujoco(core, trials: Trials, model: mujoco.MjModel | None = None) -> Tri
             q_cmd = np.asarray(ik(d.qpos[ids.arm_qpos_adr].astype(np.float32),
                                   trials.commands[k, i].astype(np.float32)), np.float64)
             for _ in range(core.substeps):
-                ref = core.servo_advance(ref, q_cmd, np)
-                d.ctrl[ids.arm_ctrl] = core.servo_ctrl(ref)
+                ref, d.ctrl[ids.arm_ctrl] = core.servo_substep(ref, q_cmd, np)
                 mujoco.mj_step(m, d)
                 f = d.actuator_force[ids.arm_ctrl]
                 at_hi, at_lo = f >= flim[:, 1] - 1e-6, f <= flim[:, 0] + 1e-6
@@ -154,8 +153,8 @@ def run_mjx(env, trials: Trials) -> TrialLog:
 
         def sub(_, c):
             d, ref, prev, sat, flips, vr = c
-            ref = core.servo_advance(ref, q_cmd, jnp)
-            d = mjx.step(m, d.replace(ctrl=d.ctrl.at[ids.arm_ctrl].set(core.servo_ctrl(ref))))
+            ref, ctrl = core.servo_substep(ref, q_cmd, jnp)
+            d = mjx.step(m, d.replace(ctrl=d.ctrl.at[ids.arm_ctrl].set(ctrl)))
             f = d.actuator_force[ids.arm_ctrl]
             hi, lo = f >= flim[:, 1] - 1e-4, f <= flim[:, 0] + 1e-4
             sat = sat + jnp.any(hi | lo)

@@ -16,6 +16,8 @@ import pathlib
 from dataclasses import dataclass, field
 from typing import Literal
 
+from pushjax.servo import SERVO_PROFILES
+
 REPO_ROOT = pathlib.Path(__file__).resolve().parent.parent
 MJCF_DIR = REPO_ROOT / "mjcf"
 OBJECTS_DIR = MJCF_DIR / "objects"
@@ -137,9 +139,8 @@ class TaskConfig:
             raise ConfigError(f"unknown reward {self.reward!r}; choose one of {', '.join(RewardNames)}")
         if self.max_steps < 1:
             raise ConfigError(f"max_steps must be >= 1, got {self.max_steps}")
-        if self.servo_profile not in ("velocity", "velocity_acceleration", "step"):
-            raise ConfigError(f"unknown servo_profile {self.servo_profile!r}; choose velocity, "
-                              "velocity_acceleration or step")
+        if self.servo_profile not in SERVO_PROFILES:
+            raise ConfigError(f"unknown servo_profile {self.servo_profile!r}; choose one of {', '.join(SERVO_PROFILES)}")
         if self.progress_shaping_per_m < 0:
             raise ConfigError(f"progress shaping must be >= 0, got {self.progress_shaping_per_m}")
         for name in ("max_dxy_m", "max_dyaw_rad", "success_radius_m", "control_hz"):

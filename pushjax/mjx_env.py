@@ -11,7 +11,7 @@ joint velocity and acceleration limits (``pushjax.servo``) -> contact sensors ->
 termination (``pushjax.task``).
 
 Per-episode randomization lives in ``state.info`` (mass, friction, target; the servo
-reference velocity lives there too: ``EPISODE_INFO_KEYS``) and is applied
+reference position and velocity live there too: ``EPISODE_INFO_KEYS``) and is applied
 to the model inside ``step``; use ``pushjax.wrappers.wrap_for_training`` (a fresh draw at
 every reset, unlike Brax's AutoResetWrapper, which replays the first reset state).
 
@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import functools
 import importlib.util
-import math
 
 import jax
 import jax.numpy as jnp
@@ -31,12 +30,12 @@ import numpy as np
 from brax.envs.base import Env, State
 from mujoco import mjx
 
-from pushjax import contact, randomization, servo, task
+from pushjax import contact, franka, randomization, servo, task
 from pushjax.config import EnvConfig
 from pushjax.ik import PandaKinematics
 from pushjax.scene import Scene, build_scene, object_nominal_friction, object_rest_height
 
-READY_Q = np.array([0.0, -math.pi / 4, 0.0, -3 * math.pi / 4, 0.0, math.pi / 2, math.pi / 4])
+READY_Q = np.array(franka.READY_Q)
 WARP_NACONMAX = 24   # contact slots per world (box-plane 4 + pusher-object up to 8, margin)
 WARP_NJMAX = 128     # constraint rows per world
 # Warp's contact buffer is one pool shared by every world of a vmapped batch, so it is sized
@@ -121,22 +120,20 @@ class TaskModel:
         return self.kin.solve(q_now, p, ee_target[2] + t.neutral_yaw_rad, jnp.asarray(self.q_home),
                               iterations=t.ik_iterations, damping=t.ik_damping, posture_gain=t.ik_posture_gain)
 
-    def servo_advance(self, ref: servo.ServoReference, q_cmd, xp) -> servo.ServoReference:
+    def servo_substep(self, ref: servo.ServoReference, q_cmd, xp) -> tuple[servo.ServoReference, object]:
         """One physics substep of the arm's motion generator toward the IK targets ``q_cmd``
-        (``task.servo_profile``; see ``pushjax.servo``)."""
+        (``task.servo_profile``; see ``pushjax.servo``): the new reference and the arm
+        actuators' controls (7,) for this substep. With ``velocity_acceleration`` the controls
+        carry velocity feed-forward (a smooth reference velocity); otherwise the position
+        alone (a velocity that jumps to its limit would kick the arm)."""
         profile = self.task_cfg.servo_profile
         if profile == "step":
-            return servo.ServoReference(q_cmd, xp.zeros_like(q_cmd))
-        a_max = servo.FRANKA_MAX_JOINT_ACC if profile == "velocity_acceleration" else None
-        return servo.advance(ref, q_cmd, self.substep_dt, servo.FRANKA_MAX_JOINT_VEL, a_max, xp)
-
-    def servo_ctrl(self, ref: servo.ServoReference):
-        """Actuator controls (7,) for a servo reference: with the ``velocity_acceleration``
-        profile, position plus velocity feed-forward (a smooth reference velocity); otherwise
-        the position alone (a velocity that jumps to its limit would kick the arm)."""
-        if self.task_cfg.servo_profile != "velocity_acceleration":
-            return ref.position
-        return ref.position + self.servo_lead_s * ref.velocity
+            return servo.ServoReference(q_cmd, xp.zeros_like(q_cmd)), q_cmd
+        if profile == "velocity":
+            ref = servo.advance(ref, q_cmd, self.substep_dt, servo.FRANKA_MAX_JOINT_VEL, None, xp)
+            return ref, ref.position
+        ref = servo.advance(ref, q_cmd, self.substep_dt, servo.FRANKA_MAX_JOINT_VEL, servo.FRANKA_MAX_JOINT_ACC, xp)
+        return ref, ref.position + self.servo_lead_s * ref.velocity
 
     def initial_qpos(self, params: randomization.EpisodeParams, q_arm, xp):
         qpos = xp.asarray(self.scene.model.qpos0).copy() if xp is np else jnp.asarray(self.scene.model.qpos0)
@@ -205,8 +202,8 @@ class PushEnv(Env):
 
         def body(_, carry):
             x, ref, acc = carry
-            ref = self.core.servo_advance(ref, q_cmd, jnp)
-            x = mjx.step(m, x.replace(ctrl=x.ctrl.at[arm].set(self.core.servo_ctrl(ref))))
+            ref, ctrl = self.core.servo_substep(ref, q_cmd, jnp)
+            x = mjx.step(m, x.replace(ctrl=x.ctrl.at[arm].set(ctrl)))
             return x, ref, contact.add(acc, contact.decode(x.sensordata, self._sensor_adr, jnp))
         d, ref, acc = jax.lax.fori_loop(0, self.core.substeps, body, (d, ref, contact.empty_sum(jnp)))
         return d, contact.step_mean(acc, jnp), ref

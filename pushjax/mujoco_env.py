@@ -96,10 +96,10 @@ class MujocoPushEnv:
         q_now = self.data.qpos[self.core.ids.arm_qpos_adr]
         # numpy straight into the jitted IK: a jnp.asarray per argument costs ~0.3 ms here.
         q_cmd = np.asarray(self._ik(q_now.astype(np.float32), ee.astype(np.float32)))
+        q_cmd = q_cmd.astype(np.float64)
         acc = contact.empty_sum(np)
         for _ in range(self.core.substeps):  # contact read over the whole step (pushjax.contact)
-            self._servo = self.core.servo_advance(self._servo, q_cmd.astype(np.float64), np)
-            self.data.ctrl[self.core.ids.arm_ctrl] = self.core.servo_ctrl(self._servo)
+            self._servo, self.data.ctrl[self.core.ids.arm_ctrl] = self.core.servo_substep(self._servo, q_cmd, np)
             mujoco.mj_step(self.model, self.data)
             acc = contact.add(acc, contact.decode(self.data.sensordata, self._sensor_adr, np))
         self.steps += 1

@@ -21,6 +21,7 @@ import mujoco
 import numpy as np
 
 from pushjax.config import BUILTIN_OBJECTS, MJCF_DIR, OBJECTS_DIR
+from pushjax.errors import first_line
 
 ARENA_XML = MJCF_DIR / "arena.xml"
 PUSHER_GEOMS = ("pusher_fingers",)
@@ -85,7 +86,7 @@ def _load_object_spec(path: pathlib.Path) -> mujoco.MjSpec:
     try:
         return mujoco.MjSpec.from_file(str(path))
     except Exception as exc:  # mujoco raises ValueError with the parser's message
-        msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        msg = first_line(exc)
         raise ObjectFileError(f"object file {path} is not valid MJCF: {msg}") from None
 
 
@@ -154,7 +155,7 @@ def _compile(spec: mujoco.MjSpec, path: pathlib.Path) -> mujoco.MjModel:
     try:
         return spec.compile()
     except Exception as exc:
-        msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        msg = first_line(exc)
         raise ObjectFileError(f"object file {path} does not compile with the arena: {msg}") from None
 
 

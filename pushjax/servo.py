@@ -11,7 +11,7 @@ reference that moves toward the latest IK target. Profiles (``TaskConfig.servo_p
   target (a time-optimal second-order rate limiter per joint; in discrete time it overshoots
   a fixed target by < 1e-4 rad and settles on it). The actuators get ``q_ref + (kv/kp) v_ref``,
   i.e. the force ``kp (q_ref - q) + kv (v_ref - qdot)``: a PD tracking controller
-  (``TaskModel.servo_ctrl``).
+  (``TaskModel.servo_substep``).
 * ``"velocity"``: |reference velocity| <= ``FRANKA_MAX_JOINT_VEL`` only, no feed-forward (a
   velocity that jumps to its limit would kick the arm).
 * ``"step"``: the target is applied at once (the arm before 2026-12-15).
@@ -36,11 +36,11 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
-# Franka Emika Panda joint limits (Franka Control Interface documentation, "Limits for Panda").
+# Franka's joint limits, re-exported here for the generator's callers.
+from pushjax.franka import FRANKA_MAX_JOINT_ACC, FRANKA_MAX_JOINT_TORQUE, FRANKA_MAX_JOINT_VEL  # noqa: F401
+
+# The profiles above; TaskConfig.servo_profile takes one of them.
 SERVO_PROFILES = ("velocity", "velocity_acceleration", "step")
-FRANKA_MAX_JOINT_VEL = (2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61)   # rad/s
-FRANKA_MAX_JOINT_ACC = (15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0)        # rad/s^2
-FRANKA_MAX_JOINT_TORQUE = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)     # N m
 
 
 class ServoReference(NamedTuple):

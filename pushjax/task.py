@@ -157,11 +157,17 @@ class Outcome(NamedTuple):
     d2: object        # () m
 
 
+def in_object_workspace(object_xy, task: TaskConfig):
+    """Whether the object CoM xy (m, base frame) is inside the object workspace box (leaving
+    it is a failure termination; the robot loop stops on it too). Works on numpy and jax."""
+    x, y = object_xy[0], object_xy[1]
+    return ((x >= task.object_x_range_m[0]) & (x <= task.object_x_range_m[1])
+            & (y >= task.object_y_range_m[0]) & (y <= task.object_y_range_m[1]))
+
+
 def outcome(view: TaskView, task: TaskConfig, xp) -> Outcome:
     d2 = xp.linalg.norm(view.target_xy - view.object_xy)
-    x, y = view.object_xy[0], view.object_xy[1]
-    inside = ((x >= task.object_x_range_m[0]) & (x <= task.object_x_range_m[1])
-              & (y >= task.object_y_range_m[0]) & (y <= task.object_y_range_m[1]))
+    inside = in_object_workspace(view.object_xy, task)
     success = d2 < task.success_radius_m
     return Outcome(success=success, failure=(~inside) & (~success), d2=d2)
 

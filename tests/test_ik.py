@@ -69,8 +69,7 @@ def test_arm_stays_within_joint_limits_without_limit_rows(c_env):
             qn = np.asarray(q)
             assert np.all(qn >= lo - 1e-6) and np.all(qn <= hi + 1e-6)  # targets inside the limits
             for _ in range(10):
-                ref = core.servo_advance(ref, qn.astype(np.float64), np)
-                d.ctrl[ids.arm_ctrl] = core.servo_ctrl(ref)
+                ref, d.ctrl[ids.arm_ctrl] = core.servo_substep(ref, qn.astype(np.float64), np)
                 mujoco.mj_step(m, d)
                 qa = d.qpos[ids.arm_qpos_adr]
                 worst = max(worst, float(np.max(np.maximum(lo - qa, qa - hi))))

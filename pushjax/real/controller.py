@@ -52,11 +52,13 @@ import numpy as np
 from pushjax import task as task_lib
 from pushjax.config import MJCF_DIR, TaskConfig
 from pushjax.contact import no_contact
+from pushjax import franka
+from pushjax.errors import first_line
 from pushjax.scene import ARM_JOINTS, PUSHER_SITE
 from pushjax.servo import FRANKA_MAX_JOINT_ACC, FRANKA_MAX_JOINT_VEL  # rad/s, rad/s^2 (datasheet)
 
 PANDA_XML = MJCF_DIR / "panda.xml"
-READY_Q = np.array([0.0, -math.pi / 4, 0.0, -3 * math.pi / 4, 0.0, math.pi / 2, math.pi / 4])
+READY_Q = np.array(franka.READY_Q)
 
 # Converged IK (``solve``, ``reachable``): the simulation's settings (pushjax.ik.PandaKinematics.solve).
 IK_DAMPING = 1e-2             # lambda of the damped pseudo-inverse J^T (J J^T + lambda^2 I)^-1 (m, rad)
@@ -134,7 +136,7 @@ def load_arm_model(mjcf: str | os.PathLike | mujoco.MjSpec | None = None) -> muj
         try:
             spec = mujoco.MjSpec.from_file(str(path))
         except Exception as exc:
-            raise ControllerError(f"robot MJCF {path} does not parse: {str(exc).strip().splitlines()[0]}") from None
+            raise ControllerError(f"robot MJCF {path} does not parse: {first_line(exc)}") from None
     spec = _prune_to_arm(spec)
     try:
         model = spec.compile()
@@ -144,7 +146,7 @@ def load_arm_model(mjcf: str | os.PathLike | mujoco.MjSpec | None = None) -> muj
     except ControllerError:
         raise
     except Exception as exc:
-        raise ControllerError(f"robot MJCF does not compile as an arm: {str(exc).strip().splitlines()[0]}") from None
+        raise ControllerError(f"robot MJCF does not compile as an arm: {first_line(exc)}") from None
     if model.nq != 7 or model.nv != 7:
         raise ControllerError(f"arm model has nq={model.nq}, nv={model.nv}; expected 7 hinge joints")
     return model

@@ -69,6 +69,7 @@ import numpy as np
 
 from pushjax import task as task_lib
 from pushjax.config import TaskConfig
+from pushjax.errors import first_line
 
 EXIT_OK, EXIT_FAILED, EXIT_ERROR = 0, 1, 2
 
@@ -230,8 +231,7 @@ class StopRequest(Exception):
 
 def one_line(exc: BaseException) -> str:
     """``Type: first line of the message`` (the exception's last traceback line, without the traceback)."""
-    text = str(exc).strip()
-    return f"{type(exc).__name__}: {text.splitlines()[0]}" if text else type(exc).__name__
+    return first_line(exc, with_type=True)
 
 
 # --- safety checks -------------------------------------------------------------------------
@@ -260,7 +260,7 @@ def check_object_workspace(object_xy, task: TaskConfig) -> None:
     """StopRequest if the perceived object xy (m) is outside the object workspace."""
     x, y = (float(v) for v in object_xy)
     (x0, x1), (y0, y1) = task.object_x_range_m, task.object_y_range_m
-    if not (x0 <= x <= x1 and y0 <= y <= y1):
+    if not task_lib.in_object_workspace((x, y), task):
         raise StopRequest(f"object left the workspace at ({x:.3f}, {y:.3f}) m (object workspace x [{x0:.2f}, "
                           f"{x1:.2f}] m, y [{y0:.2f}, {y1:.2f}] m)")
 

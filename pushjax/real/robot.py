@@ -148,8 +148,7 @@ class SimFranka:
     def step_tick(self) -> None:
         """Advance physics by one control tick toward the current targets."""
         for _ in range(self.core.substeps):
-            self._servo = self.core.servo_advance(self._servo, self._target, np)
-            self.data.ctrl[self.ids.arm_ctrl] = self.core.servo_ctrl(self._servo)
+            self._servo, self.data.ctrl[self.ids.arm_ctrl] = self.core.servo_substep(self._servo, self._target, np)
             mujoco.mj_step(self.model, self.data)
         self.ticks += 1
         if not np.all(np.isfinite(self.data.qpos)):

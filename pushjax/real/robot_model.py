@@ -37,6 +37,8 @@ import mujoco
 import numpy as np
 
 from pushjax.config import MJCF_DIR
+from pushjax.errors import first_line
+from pushjax.franka import FRANKA_Q_LOWER, FRANKA_Q_UPPER, READY_Q  # rad, joints 1..7
 from pushjax.scene import ARM_JOINTS, PUSHER_SITE
 
 PANDA_XML = MJCF_DIR / "panda.xml"
@@ -54,11 +56,6 @@ FRANKA_MDH = (
 FLANGE_D_M = 0.107                 # flange along link 7's z axis
 HAND_YAW_RAD = -math.pi / 4        # Franka Hand mount about the flange z axis
 HAND_BODY = "hand"
-# Franka's joint position limits (rad), joints 1..7.
-FRANKA_Q_LOWER = (-2.8973, -1.7628, -2.8973, -3.0718, -2.8973, -0.0175, -2.8973)
-FRANKA_Q_UPPER = (2.8973, 1.7628, 2.8973, -0.0698, 2.8973, 3.7525, 2.8973)
-READY_Q = (0.0, -math.pi / 4, 0.0, -3 * math.pi / 4, 0.0, math.pi / 2, math.pi / 4)
-
 POS_TOL_M = 1e-3                   # flange position / axis-line distance tolerance
 ROT_TOL_RAD = math.radians(0.5)    # flange rotation / axis direction tolerance
 LIMIT_TOL_RAD = 1e-3               # model range may exceed Franka's by this much
@@ -265,9 +262,6 @@ def kinematics_mismatch(model: mujoco.MjModel, configs=None) -> str | None:
 
 # --- loading --------------------------------------------------------------------------------
 
-def _first_line(exc: BaseException) -> str:
-    text = str(exc).strip()
-    return text.splitlines()[0] if text else type(exc).__name__
 
 
 def _check_structure(path: pathlib.Path) -> None:
@@ -277,7 +271,7 @@ def _check_structure(path: pathlib.Path) -> None:
     try:
         spec = mujoco.MjSpec.from_file(str(path))
     except Exception as exc:  # noqa: BLE001 - MuJoCo raises plain ValueError/Exception
-        raise RobotModelError(f"robot MJCF {path} does not parse: {_first_line(exc)}") from None
+        raise RobotModelError(f"robot MJCF {path} does not parse: {first_line(exc)}") from None
     names = {j.name for j in spec.joints}
     missing = [n for n in ARM_JOINTS if n not in names]
     if missing:
@@ -338,5 +332,5 @@ def load_robot_model(path: str | os.PathLike | None = None) -> mujoco.MjModel:
     try:
         model = load_arm_model(path)
     except ControllerError as exc:
-        raise RobotModelError(f"robot MJCF {path}: {_first_line(exc)}") from None
+        raise RobotModelError(f"robot MJCF {path}: {first_line(exc)}") from None
     return validate_arm_model(model, path)
