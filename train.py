@@ -121,6 +121,16 @@ def parser() -> argparse.ArgumentParser:
     g.add_argument("--min-replay", type=_positive_int, help="transitions collected before learning (1000)")
     g.add_argument("--critic-layer-norm", action="store_true", default=None,
                    help="LayerNorm in the critics' hidden layers (not in the paper; off)")
+    g.add_argument("--alpha-init", type=float, help="learned alpha's initial value (with --alpha auto; 1.0)")
+    g.add_argument("--target-entropy", type=float, help="learned alpha's entropy target (-0.5 x action size)")
+    g.add_argument("--weight-decay", type=float, help="AdamW decoupled weight decay (0: Adam)")
+    g.add_argument("--algo", choices=("pushjax", "brax"), default=None,
+                   help="pushjax: our learner, one compiled program (default); brax: Brax's sac.train, "
+                        "the reference, for comparison")
+    g.add_argument("--steps-per-call", type=_positive_int,
+                   help="vectorized env steps per call of the compiled program (pushjax learner; 20)")
+    g.add_argument("--save-replay-buffer", action="store_true", default=None,
+                   help="keep the replay buffer in RUN/last, so --resume continues with it (pushjax learner)")
     t = p.add_argument_group("task choices (the paper is silent; see README)")
     t.add_argument("--failure-penalty", type=float, help="reward when the object leaves the workspace (-200)")
     t.add_argument("--max-steps", type=_positive_int, help="step limit per episode (100 = 5 s)")
@@ -160,6 +170,9 @@ def build_config(args):
         hidden_sizes=pick(args.hidden, "hidden_sizes", sac_d.hidden_sizes),
         min_replay_size=pick(args.min_replay, "min_replay_size", sac_d.min_replay_size),
         critic_layer_norm=pick(args.critic_layer_norm, "critic_layer_norm", sac_d.critic_layer_norm),
+        alpha_init=pick(args.alpha_init, "alpha_init", sac_d.alpha_init),
+        target_entropy=pick(args.target_entropy, "target_entropy", sac_d.target_entropy),
+        weight_decay=pick(args.weight_decay, "weight_decay", sac_d.weight_decay),
     )
     task = dataclasses.replace(
         task_d, reward=args.reward,
@@ -176,6 +189,9 @@ def build_config(args):
         epochs=pick(args.epochs, "epochs", cfg_d.epochs),
         eval_episodes=pick(args.eval_episodes, "eval_episodes", cfg_d.eval_episodes),
         seed=args.seed, devices=args.devices,
+        algo=pick(args.algo, "algo", cfg_d.algo),
+        steps_per_call=pick(args.steps_per_call, "steps_per_call", cfg_d.steps_per_call),
+        save_replay_buffer=pick(args.save_replay_buffer, "save_replay_buffer", cfg_d.save_replay_buffer),
     )
 
 
@@ -242,7 +258,9 @@ def run_config(args):
 
     if args.resume is not None:
         cfg = extend_for_resume(resumed_config(args.resume), args)
-        learner = args.resume / "last" / "learner_state.pkl"  # pushjax.training.checkpoint.LEARNER
+        from pushjax.training.checkpoint import LEARNER  # noqa: PLC0415
+
+        learner = args.resume / "last" / LEARNER
         if not args.print_config and not learner.is_file():
             raise ConfigError(f"checkpoint {learner.parent}: learner-state file {learner.name} is missing "
                               "(a policy-only checkpoint cannot be resumed)")

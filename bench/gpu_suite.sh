@@ -32,11 +32,11 @@ for spec in "$@"; do
   names+=("$name")
   echo "=== $name (after $delay s, $secs s): $args" | tee -a $OUT/suite.log
   if [ "${PARALLEL:-0}" = 1 ]; then
-    ( sleep "$delay"; timeout "$secs" python3 train.py $args --impl jax --quiet \
+    ( sleep "$delay"; timeout "$secs" python3 train.py $args ${IMPL:---impl jax} --quiet \
       --out /tmp/runs/$name > /tmp/runs/$name.log 2>&1 ) &
   else
     sleep "$delay"; start=$(date +%s)
-    timeout "$secs" python3 train.py $args --impl jax --quiet --out /tmp/runs/$name > /tmp/runs/$name.log 2>&1
+    timeout "$secs" python3 train.py $args ${IMPL:---impl jax} --quiet --out /tmp/runs/$name > /tmp/runs/$name.log 2>&1
     echo "rc=$? wall=$(( $(date +%s) - start ))s" | tee -a $OUT/suite.log
     summary "$name"
   fi
@@ -47,4 +47,4 @@ if [ "${PARALLEL:-0}" = 1 ]; then
 fi
 kill $smi 2>/dev/null
 nvidia-smi --query-gpu=name,memory.used,memory.total --format=csv | tee -a $OUT/suite.log
-cd /tmp/runs && tar czf $OUT/runs.tar.gz --exclude='learner_state.pkl' --exclude='tensorboard' . && ls -la $OUT
+cd /tmp/runs && tar czf $OUT/runs.tar.gz --exclude='learner_state.msgpack' --exclude='replay.msgpack' --exclude='tensorboard' . && ls -la $OUT

@@ -179,6 +179,10 @@ class SACConfig:
     # q_network_layer_norm), a common remedy for late critic over-estimation; measured as an
     # ablation of the post-peak collapse (BENCHMARKS.md).
     critic_layer_norm: bool = False
+    # Not in the paper (pushjax learner only; Brax's sac.train has none of these).
+    alpha_init: float = 1.0                  # learned alpha's start (alpha = None); Brax: 1.0
+    target_entropy: float | None = None      # learned alpha's target; None: -0.5 * action_size (Brax)
+    weight_decay: float = 0.0                # > 0: AdamW with this decoupled weight decay
 
 
 @dataclass(frozen=True)
@@ -193,6 +197,13 @@ class TrainConfig:
     eval_episodes: int = 50                  # paper: 50 evaluation episodes per epoch
     seed: int = 0
     devices: int | None = None               # None: all local devices
+    # "pushjax": pushjax.training.learner (one compiled program for prefill, training and
+    # evaluation); "brax": Brax's own sac.train, the design card's reference, for comparison.
+    algo: Literal["pushjax", "brax"] = "pushjax"
+    # pushjax learner: vectorized environment steps per call of the compiled program (progress
+    # and Ctrl-C are seen between calls); evaluations run ceil(max_steps / this) calls.
+    steps_per_call: int = 20
+    save_replay_buffer: bool = False         # pushjax learner: RUN/last also holds the buffer
 
     def validate(self) -> "TrainConfig":
         self.env.task.validate()
@@ -206,6 +217,25 @@ class TrainConfig:
             raise ConfigError("batch size and gradient updates per step must be >= 1")
         if self.sac.alpha is not None and self.sac.alpha < 0:
             raise ConfigError(f"--alpha must be >= 0 or 'auto', got {self.sac.alpha}")
+        if self.algo not in ("pushjax", "brax"):
+            raise ConfigError(f"unknown --algo {self.algo!r}; choose pushjax or brax")
+        if self.steps_per_call < 1:
+            raise ConfigError(f"steps_per_call must be >= 1, got {self.steps_per_call}")
+        if self.sac.batch_size > self.sac.replay_buffer_size:
+            raise ConfigError(f"--batch-size ({self.sac.batch_size}) is larger than --buffer-size "
+                              f"({self.sac.replay_buffer_size})")
+        if self.sac.alpha_init <= 0:
+            raise ConfigError(f"--alpha-init must be > 0, got {self.sac.alpha_init}")
+        if self.sac.weight_decay < 0:
+            raise ConfigError(f"--weight-decay must be >= 0, got {self.sac.weight_decay}")
+        if self.algo == "brax":
+            brax_lacks = [name for name, value, default in (
+                ("--alpha-init", self.sac.alpha_init, 1.0), ("--target-entropy", self.sac.target_entropy, None),
+                ("--weight-decay", self.sac.weight_decay, 0.0), ("--save-replay-buffer", self.save_replay_buffer, False))
+                if value != default]
+            if brax_lacks:
+                raise ConfigError(f"--algo brax has no {', '.join(brax_lacks)} (Brax's sac.train lacks "
+                                  "the setting); drop it or use --algo pushjax")
         task = self.env.task
         if task.progress_shaping_per_m and abs(task.shaping_discount - self.sac.discount) > 1e-12:
             raise ConfigError(f"shaping_discount ({task.shaping_discount}) must equal the SAC discount "

@@ -18,6 +18,7 @@ from pushjax.config import TaskConfig
 from pushjax.scripted import scripted_action
 from pushjax.training import checkpoint as ckpt
 from pushjax.training.networks import make_networks
+from brax.training.acme import running_statistics, specs
 from brax.training.agents.sac import networks as sac_networks
 
 
@@ -45,7 +46,11 @@ class NeuralPolicy:
         self.name = checkpoint.path.name
         nets = make_networks(self.config.sac, checkpoint.observation_size, checkpoint.action_size)
         make_policy = sac_networks.make_inference_fn(nets)
-        params = jax.tree.map(jnp.asarray, checkpoint.params)
+        norm_state, policy_state = checkpoint.params
+        norm = ckpt.restore(running_statistics.init_state(specs.Array((checkpoint.observation_size,), jnp.float32)),
+                            norm_state, "observation normalizer")
+        pol = ckpt.restore(nets.policy_network.init(jax.random.PRNGKey(0)), policy_state, "policy")
+        params = jax.tree.map(jnp.asarray, (norm, pol))
         try:
             fn = make_policy(params, deterministic=True)
             self._batch = jax.jit(lambda o: fn(o, jax.random.PRNGKey(0))[0])

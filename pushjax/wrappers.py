@@ -15,10 +15,16 @@ from pushjax.mjx_env import EPISODE_INFO_KEYS
 
 
 class FreshAutoResetWrapper(Wrapper):
-    """On ``done``, replace the state with ``reset(new key)`` (batched env below)."""
+    """On ``done``, replace the state with ``reset(new key)`` (batched env below).
+
+    ``info["final_obs"]``: the observation the step produced, before a finished episode's
+    is replaced by the fresh episode's first (equal to ``obs`` where nothing finished): the
+    true next observation of a time-limit truncation, which the learner bootstraps from."""
 
     def reset(self, rng: jax.Array) -> State:
-        return self.env.reset(rng)
+        state = self.env.reset(rng)
+        state.info["final_obs"] = state.obs
+        return state
 
     def step(self, state: State, action: jax.Array) -> State:
         if "steps" in state.info:
@@ -38,6 +44,7 @@ class FreshAutoResetWrapper(Wrapper):
         pipeline_state = jax.tree.map(where_done, fresh.pipeline_state, state.pipeline_state)
         obs = where_done(fresh.obs, state.obs)
         info = dict(state.info)
+        info["final_obs"] = state.obs
         for k in EPISODE_INFO_KEYS:
             info[k] = where_done(fresh.info[k], state.info[k])
         return state.replace(pipeline_state=pipeline_state, obs=obs, info=info)

@@ -13,12 +13,16 @@ the duration of one ``train`` call:
 * ``jax.pmap`` for the function named ``training_epoch`` only: records the learner state
   each epoch returns, so the progress callback can checkpoint it.
 
+The patches are checked against the Brax version they were written for (``BRAX_VERSIONS``) and
+``EpochRecorder.check_fired`` fails loudly when a Brax change stopped the capture from firing.
+
 Also the ``jax.device_put_replicated`` shim: jax >= 0.10 removed it and brax 0.14.2 still
 calls it. Remove the shim once brax stops calling it.
 """
 from __future__ import annotations
 
 import contextlib
+import importlib.metadata
 import math
 from typing import Any
 
@@ -35,6 +39,15 @@ def install_device_put_replicated_shim() -> None:
 
 install_device_put_replicated_shim()
 
+BRAX_VERSIONS = ("0.14.",)  # the releases whose sac.train these patches were written against
+
+
+def check_brax_version() -> None:
+    version = importlib.metadata.version("brax")
+    if not version.startswith(BRAX_VERSIONS):
+        raise RuntimeError(f"--algo brax patches Brax {' / '.join(v + 'x' for v in BRAX_VERSIONS)} internals; "
+                           f"brax {version} is installed: use --algo pushjax or install brax 0.14")
+
 from brax.training.agents.sac import losses as sac_losses  # noqa: E402
 from brax.training.agents.sac import train as sac_train  # noqa: E402
 
@@ -48,15 +61,26 @@ class EpochRecorder:
     def unreplicated(self) -> Any:
         return jax.tree.map(lambda x: x[0], self.training_state)
 
+    def param_trees(self) -> tuple:
+        """The replicated parameters (leading axis = device)."""
+        s = self.training_state
+        return s.policy_params, s.q_params, s.target_q_params, s.alpha_params
+
+    def check_fired(self) -> None:
+        if self.training_state is None:
+            raise RuntimeError("Brax's sac.train ran without the learner-state capture firing "
+                               "(brax_hooks no longer matches this Brax); use --algo pushjax")
+
 
 @contextlib.contextmanager
 def sac_hooks(alpha: float | None, initial_state: Any = None):
     """Patch Brax SAC for fixed/learned alpha, resume and per-epoch learner-state capture.
 
     alpha: fixed entropy coefficient, or None to let Brax learn it (its default).
-    initial_state: an unreplicated Brax SAC TrainingState to start from (resume).
+    initial_state: the state dict of an unreplicated Brax SAC TrainingState (resume).
     Yields an EpochRecorder.
     """
+    check_brax_version()
     recorder = EpochRecorder()
     orig_init = sac_train._init_training_state
     orig_make_losses = sac_losses.make_losses
@@ -65,9 +89,10 @@ def sac_hooks(alpha: float | None, initial_state: Any = None):
     def init_training_state(*args, local_devices_to_use, **kwargs):
         state = orig_init(*args, local_devices_to_use=local_devices_to_use, **kwargs)
         if initial_state is not None:
+            from pushjax.training.checkpoint import restore  # noqa: PLC0415
+
             fresh = jax.tree.map(lambda x: x[0], state)
-            loaded = jax.tree.map(lambda ref, x: jnp.asarray(x, dtype=ref.dtype).reshape(ref.shape),
-                                  fresh, initial_state)
+            loaded = jax.tree.map(jnp.asarray, restore(fresh, initial_state, "Brax learner state"))
             state = jax.device_put_replicated(loaded, jax.local_devices()[:local_devices_to_use])
         if alpha is not None:
             state = state.replace(alpha_params=jnp.full_like(state.alpha_params, math.log(alpha)))

@@ -1,37 +1,32 @@
-"""One training run: Brax SAC on PushEnv, with per-epoch evaluation, logs and checkpoints.
+"""One training run: SAC on PushEnv, with per-epoch evaluation, logs and checkpoints.
 
-``train(cfg, run_dir)`` calls ``brax.training.agents.sac.train.train`` once. The entropy
-coefficient (fixed, the paper's 0.2, or learned), resuming from a full learner state and
-per-epoch checkpoints of that state are handled by ``brax_hooks.sac_hooks``.
+``train(cfg, run_dir)`` runs the learner ``cfg.algo`` names:
 
-Epochs: Brax's ``num_evals`` = epochs + 1 (an evaluation before training, then one after
-each epoch); each evaluation runs ``eval_episodes`` deterministic episodes (the actor's
-mode) on fresh randomized episodes.
+* ``"pushjax"`` (default): ``pushjax.training.learner``, one compiled program for prefill,
+  training and evaluation;
+* ``"brax"``: Brax's ``sac.train`` (``pushjax.training.brax_sac``), the design card's
+  reference, kept callable so that both can be timed side by side.
 
-What ``--resume`` restores: policy, normalizer, both critics and their targets, log-alpha,
-the three optimizer states, the env-step and gradient-step counters. What it does not: the
-replay buffer (refilled with ``min_replay_size`` fresh transitions) and the environments'
-in-flight episodes (all restart).
+Both report to the same ``EpochSink``: an evaluation before training, then one after each
+epoch, each written to ``metrics.jsonl`` / TensorBoard, ``RUN/last`` (with the learner state)
+and, when it is the best so far, ``RUN/best``; ``RUN/final`` at the end.
+
+What ``--resume`` restores: the whole learner state (policy, normalizer, critics and targets,
+log-alpha, optimizer states, step counters, random key) and, with ``save_replay_buffer``
+(pushjax learner), the replay buffer; otherwise the buffer refills from the environments. The
+environments' in-flight episodes restart.
 """
 from __future__ import annotations
 
-import dataclasses
 import json
 import pathlib
-import time
 from dataclasses import dataclass
 
-from pushjax.training import brax_hooks  # installs the jax shim before brax is imported
-from pushjax.training import checkpoint as ckpt
-from pushjax.training.logs import RunLogger, epoch_record
-from pushjax.training.networks import network_factory
-
 import jax
-from brax.training.agents.sac import train as sac_train
 
 from pushjax.config import ConfigError, TrainConfig, to_dict
-from pushjax.mjx_env import PushEnv
-from pushjax.wrappers import wrap_for_training
+from pushjax.training import checkpoint as ckpt
+from pushjax.training.logs import RunLogger, epoch_record
 
 
 @dataclass(frozen=True)
@@ -43,13 +38,62 @@ class TrainResult:
     records: tuple
 
 
-def resume_point(resume_dir: pathlib.Path) -> tuple[TrainConfig, dict, object]:
-    """(config, metadata, learner state) of the last checkpoint of a run directory."""
+@dataclass(frozen=True)
+class ResumePoint:
+    env_steps: int
+    epoch: int
+    learner_state: dict            # state dict (restore into a template)
+    replay_buffer: dict | None     # state dict, or None
+    best_success: float
+
+
+def resume_point(resume_dir: pathlib.Path) -> ResumePoint:
     last = resume_dir / "last"
     meta = ckpt.read_meta(last)
-    state = ckpt.load_learner_state(last)
-    cfg = ckpt.load(last).config
-    return cfg, meta, state
+    best = -1.0
+    try:
+        best = float(ckpt.read_meta(resume_dir / "best")["success_rate"])
+    except (ckpt.CheckpointError, KeyError, TypeError, ValueError):
+        pass
+    return ResumePoint(int(meta["env_steps"]), int(meta["epoch"]), ckpt.load_learner_state(last),
+                       ckpt.load_replay_buffer(last), best)
+
+
+class EpochSink:
+    """Receives each evaluation: logs it and writes RUN/last (and RUN/best)."""
+
+    def __init__(self, cfg: TrainConfig, run_dir: pathlib.Path, logger: RunLogger, devices: int,
+                 start_epoch: int, start_step: int, best: float, resumed: bool):
+        self.cfg, self.run_dir, self.logger, self.devices = cfg, run_dir, logger, devices
+        self.epoch = start_epoch - 1
+        self.start_step, self.start_epoch, self.resumed = start_step, start_epoch, resumed
+        # RUN/best: the policy of the best evaluation so far (first of equals), from the first
+        # epoch on; runs can collapse after their peak, and RUN/last and RUN/final hold only the latest.
+        self.best = best
+        self.records: list[dict] = []
+
+    def __call__(self, step: int, metrics: dict, *, policy=None, learner_state=None, replay_buffer=None,
+                 extra: dict | None = None) -> dict:
+        step = max(int(step), self.start_step)
+        self.epoch += 1
+        rec = epoch_record(step, metrics, self.logger.elapsed(), self.epoch)
+        if self.resumed and self.epoch == self.start_epoch:
+            rec["resumed"] = True  # the re-evaluation of the restored policy
+        rec["devices"] = self.devices
+        rec.update(extra or {})
+        stats = jax.local_devices()[0].memory_stats() or {}
+        if "peak_bytes_in_use" in stats:
+            rec["peak_device_mem_gb"] = round(stats["peak_bytes_in_use"] / 2**30, 3)
+        self.records.append(rec)
+        self.logger.log(rec)
+        if policy is not None:
+            meta = {"success_rate": rec["success_rate"], "devices": self.devices}
+            ckpt.save(self.run_dir / "last", self.cfg, policy, env_steps=step, epoch=self.epoch,
+                      learner_state=learner_state, replay_buffer=replay_buffer, extra=meta)
+            if rec["success_rate"] > self.best:
+                self.best = rec["success_rate"]
+                ckpt.save(self.run_dir / "best", self.cfg, policy, env_steps=step, epoch=self.epoch, extra=meta)
+        return rec
 
 
 def train(cfg: TrainConfig, run_dir: str | pathlib.Path, *, resume_dir: str | pathlib.Path | None = None,
@@ -59,13 +103,12 @@ def train(cfg: TrainConfig, run_dir: str | pathlib.Path, *, resume_dir: str | pa
     cfg = cfg.validate()
     run_dir = pathlib.Path(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
-    initial_state, start_step, start_epoch = None, 0, 0
-    if resume_dir is not None:
-        rcfg, meta, initial_state = resume_point(pathlib.Path(resume_dir))
-        if rcfg.env.task.observation_size != cfg.env.task.observation_size:
-            raise ConfigError("the run to resume has a different observation size than this configuration")
-        start_step, start_epoch = int(meta["env_steps"]), int(meta["epoch"])
+    resume = resume_point(pathlib.Path(resume_dir)) if resume_dir is not None else None
+    start_step, start_epoch = (resume.env_steps, resume.epoch) if resume else (0, 0)
     devices = cfg.devices or jax.local_device_count()
+    if devices > jax.local_device_count():
+        raise ConfigError(f"--devices {devices}: this machine has {jax.local_device_count()} "
+                          f"({jax.devices()[0].device_kind})")
     if cfg.num_envs % devices:
         raise ConfigError(f"--num-envs ({cfg.num_envs}) must be a multiple of the device count ({devices})")
     remaining_epochs = cfg.epochs - start_epoch
@@ -77,89 +120,29 @@ def train(cfg: TrainConfig, run_dir: str | pathlib.Path, *, resume_dir: str | pa
          "backend": jax.default_backend(), "resumed_from": str(resume_dir) if resume_dir else None,
          "start_step": start_step, "versions": ckpt.package_versions()}, indent=2))
 
-    env = PushEnv(cfg.env, max_worlds=max(cfg.num_envs // devices, cfg.eval_episodes))
     logger = RunLogger(run_dir, cfg.total_steps, cfg.epochs, start_step, quiet=quiet, t0=started_at)
-    records: list[dict] = []
-    epoch_counter = [start_epoch - 1]
-    # RUN/best: the policy of the best evaluation so far (first of equals; from the first
-    # epoch on: the evaluation before training has no learner state yet); runs can collapse
-    # after their peak (BENCHMARKS.md), and RUN/last and RUN/final hold only the latest.
-    best = [-1.0]
-    if resume_dir is not None:
-        try:
-            best[0] = float(ckpt.read_meta(pathlib.Path(resume_dir) / "best")["success_rate"])
-        except (ckpt.CheckpointError, KeyError, TypeError, ValueError):
-            pass
-
-    def progress(step: int, metrics: dict) -> None:
-        # Brax reports its evaluation before training as step 0 even when resuming; that
-        # evaluation is of the restored policy, at start_step (logging 0 would also write
-        # env_steps 0 into the "last" checkpoint's metadata).
-        step = max(int(step), start_step)
-        epoch_counter[0] += 1
-        rec = epoch_record(step, metrics, logger.elapsed(), epoch_counter[0])
-        if resume_dir is not None and epoch_counter[0] == start_epoch:
-            rec["resumed"] = True  # the re-evaluation of the restored policy
-        rec["devices"] = devices
-        stats = jax.local_devices()[0].memory_stats() or {}
-        if "peak_bytes_in_use" in stats:
-            rec["peak_device_mem_gb"] = round(stats["peak_bytes_in_use"] / 2**30, 3)
-        records.append(rec)
-        logger.log(rec)
-        if recorder.training_state is not None:
-            if devices > 1:
-                rec["devices_in_sync"] = replicas_identical(recorder.training_state)
-            state = recorder.unreplicated()
-            params = (state.normalizer_params, state.policy_params)
-            extra = {"success_rate": rec["success_rate"], "devices": devices}
-            ckpt.save(run_dir / "last", cfg, params, env_steps=step, epoch=epoch_counter[0],
-                      learner_state=state, extra=extra)
-            if rec["success_rate"] > best[0]:
-                best[0] = rec["success_rate"]
-                ckpt.save(run_dir / "best", cfg, params, env_steps=step, epoch=epoch_counter[0], extra=extra)
-
-    sac = cfg.sac
-    with brax_hooks.sac_hooks(sac.alpha, initial_state) as recorder:
-        make_policy, params, _ = sac_train.train(
-            environment=env,
-            num_timesteps=remaining_steps,
-            episode_length=cfg.env.task.max_steps,
-            wrap_env_fn=wrap_for_training,
-            num_envs=cfg.num_envs,
-            num_eval_envs=cfg.eval_episodes,
-            learning_rate=sac.learning_rate,
-            discounting=sac.discount,
-            seed=cfg.seed,
-            batch_size=sac.batch_size,
-            num_evals=remaining_epochs + 1,
-            normalize_observations=sac.normalize_observations,
-            max_devices_per_host=cfg.devices,
-            reward_scaling=sac.reward_scaling,
-            tau=sac.tau,
-            min_replay_size=sac.min_replay_size,
-            max_replay_size=sac.replay_buffer_size,
-            grad_updates_per_step=sac.grad_updates_per_step,
-            deterministic_eval=True,
-            network_factory=network_factory(sac),
-            progress_fn=progress,
-        )
-    logger.close()
-    final = records[-1] if records else {}
-    ckpt.save(run_dir / "final", cfg, params, env_steps=final.get("env_steps", 0),
+    sink = EpochSink(cfg, run_dir, logger, devices, start_epoch, start_step,
+                     resume.best_success if resume else -1.0, resumed=resume is not None)
+    try:
+        if cfg.algo == "brax":
+            from pushjax.training import brax_sac  # noqa: PLC0415
+            final_policy = brax_sac.run(cfg, devices, remaining_steps, remaining_epochs, resume, sink)
+        else:
+            from pushjax.training import pushjax_sac  # noqa: PLC0415
+            final_policy = pushjax_sac.run(cfg, devices, remaining_steps, remaining_epochs, resume, sink,
+                                           progress=not quiet)
+    finally:
+        logger.close()
+    final = sink.records[-1] if sink.records else {}
+    ckpt.save(run_dir / "final", cfg, final_policy, env_steps=final.get("env_steps", 0),
               epoch=final.get("epoch", 0), extra={"success_rate": final.get("success_rate"), "devices": devices})
     return TrainResult(run_dir, float(final.get("success_rate", float("nan"))), int(final.get("env_steps", 0)),
-                       logger.elapsed(), tuple(records))
+                       logger.elapsed(), tuple(sink.records))
 
 
-def replicas_identical(replicated_state) -> bool:
-    """True when every device holds bit-identical parameters (data-parallel SAC keeps them so
-    by averaging gradients across devices)."""
+def replicas_identical(trees) -> bool:
+    """True when every device holds bit-identical values of every leaf of ``trees`` (leading
+    axis = device); data-parallel SAC keeps the parameters so by averaging gradients."""
     import numpy as np  # noqa: PLC0415
 
-    leaves = jax.tree.leaves((replicated_state.policy_params, replicated_state.q_params,
-                              replicated_state.target_q_params, replicated_state.alpha_params))
-    return all(bool(np.all(np.asarray(x) == np.asarray(x)[0:1])) for x in leaves)
-
-
-def with_overrides(cfg: TrainConfig, **kw) -> TrainConfig:
-    return dataclasses.replace(cfg, **kw)
+    return all(bool(np.all(np.asarray(x) == np.asarray(x)[0:1])) for x in jax.tree.leaves(trees))

@@ -1,0 +1,323 @@
+"""pushjax's SAC learner: one compiled program that steps the environments, fills the replay
+buffer and runs the gradient updates, used for prefill, training and evaluation alike.
+
+Brax supplies the pieces (the SAC networks and their tanh-Gaussian distribution, the running
+observation normalizer, the environment wrappers); the loop is ours:
+
+``chunk(state, env_state, buffer, stats, evaluating)`` runs ``steps_per_call`` vectorized
+environment steps. Each step:
+
+1. acts: the actor's sample (training) or its mode (``evaluating``);
+2. steps every environment once (``pushjax.wrappers``: a fresh randomized episode replaces
+   one that ended);
+3. training only: inserts the transitions, updates the observation normalizer, and, once the
+   buffer holds ``min_replay_size`` transitions, runs ``grad_updates_per_step`` SAC updates
+   (entropy coefficient, clipped double-Q critics, actor, Polyak target);
+4. adds each finished episode's sums to ``stats`` (evaluation: the first episode of each
+   environment only).
+
+So the physics is traced and compiled once (the reset, which is kinematics only, is a second,
+small program). Prefill is training whose updates have not started yet; evaluation is a
+fresh batch of ``num_envs`` episodes run ``ceil(max_steps / steps_per_call)`` calls long.
+
+Differences from Brax's ``sac.train`` (``--algo brax``), on purpose:
+
+* time-limit truncation is bootstrapped (the episode's true last observation is kept by the
+  wrapper); Brax drops truncated transitions from the critic loss;
+* a fixed entropy coefficient is a plain setting (``SACConfig.alpha``), no patched loss;
+* the whole learner state is a flax struct, saved with ``flax.serialization`` (msgpack).
+
+Several devices: the program is ``jax.pmap``-ed; each device steps ``num_envs / devices``
+environments into its own buffer and samples ``batch_size / devices`` transitions; gradients
+and normalizer statistics are averaged across devices, so the parameters stay identical.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Callable, NamedTuple
+
+import flax.struct
+import jax
+import jax.numpy as jnp
+import optax
+from brax.training.acme import running_statistics, specs
+from brax.training.agents.sac import networks as sac_networks
+
+from pushjax.config import ConfigError, SACConfig, TrainConfig
+from pushjax.training import replay
+from pushjax.training.networks import make_networks
+
+AXIS = "devices"  # pmap axis name
+
+
+class LearnerState(flax.struct.PyTreeNode):
+    """Everything that training changes (identical on every device)."""
+
+    policy_params: Any
+    q_params: Any
+    target_q_params: Any
+    log_alpha: jax.Array
+    policy_opt: Any
+    q_opt: Any
+    alpha_opt: Any
+    normalizer: running_statistics.RunningStatisticsState
+    env_steps: jax.Array      # int32: environment steps trained on (all devices)
+    grad_steps: jax.Array     # int32: gradient updates
+    key: jax.Array
+
+
+class EpisodeStats(NamedTuple):
+    """Per-environment sums over finished episodes (``sums[k]``: episode sums of metric k)."""
+
+    count: jax.Array             # (n,) episodes finished
+    sums: dict                   # metric -> (n,)
+    loss: jax.Array              # (3,) summed critic loss, actor loss, alpha over updates
+    updates: jax.Array           # () updates summed in ``loss``
+
+
+@dataclass(frozen=True)
+class Layout:
+    """How a run is spread over devices and calls (all counts per device unless named)."""
+
+    devices: int
+    envs_per_device: int
+    batch_per_device: int
+    capacity_per_device: int
+    min_replay_per_device: int
+    steps_per_call: int          # vectorized steps per call of the program
+    calls_per_epoch: int
+    eval_calls: int              # calls per evaluation batch
+    eval_batches: int            # batches of num_envs episodes per evaluation
+
+    @property
+    def env_steps_per_epoch(self) -> int:
+        return self.devices * self.envs_per_device * self.steps_per_call * self.calls_per_epoch
+
+
+def layout(cfg: TrainConfig, devices: int, total_steps: int | None = None, epochs: int | None = None) -> Layout:
+    """Split ``cfg`` over ``devices``; raises ConfigError naming the options that do not fit.
+    ``total_steps`` / ``epochs``: what is left to train (resume), default the configuration's."""
+    sac = cfg.sac
+    total_steps = cfg.total_steps if total_steps is None else total_steps
+    epochs = cfg.epochs if epochs is None else epochs
+    if cfg.num_envs % devices:
+        raise ConfigError(f"--num-envs ({cfg.num_envs}) must be a multiple of the device count ({devices})")
+    if sac.batch_size % devices:
+        raise ConfigError(f"--batch-size ({sac.batch_size}) must be a multiple of the device count ({devices})")
+    n = cfg.num_envs // devices
+    capacity = replay.ring_capacity(sac.replay_buffer_size // devices, n)
+    if sac.batch_size > sac.replay_buffer_size:
+        raise ConfigError(f"--batch-size ({sac.batch_size}) is larger than --buffer-size ({sac.replay_buffer_size})")
+    if sac.min_replay_size > sac.replay_buffer_size:
+        raise ConfigError(f"--min-replay ({sac.min_replay_size}) is larger than --buffer-size "
+                          f"({sac.replay_buffer_size}): training would never start")
+    iters = max(1, math.ceil(total_steps / epochs / cfg.num_envs))  # vectorized steps per epoch
+    per_call = max(1, min(cfg.steps_per_call, iters))
+    max_steps = cfg.env.task.max_steps
+    return Layout(devices=devices, envs_per_device=n, batch_per_device=sac.batch_size // devices,
+                  capacity_per_device=capacity,
+                  min_replay_per_device=max(1, math.ceil(sac.min_replay_size / devices)),
+                  steps_per_call=per_call, calls_per_epoch=math.ceil(iters / per_call),
+                  eval_calls=math.ceil(max_steps / per_call),
+                  eval_batches=max(1, math.ceil(cfg.eval_episodes / cfg.num_envs)))
+
+
+def _optimizer(sac: SACConfig) -> optax.GradientTransformation:
+    if sac.weight_decay:
+        return optax.adamw(sac.learning_rate, weight_decay=sac.weight_decay)
+    return optax.adam(sac.learning_rate)
+
+
+def target_entropy(sac: SACConfig, action_size: int) -> float:
+    """The learned alpha's entropy target; default -0.5 * action_size (Brax's choice)."""
+    return -0.5 * action_size if sac.target_entropy is None else float(sac.target_entropy)
+
+
+class Learner:
+    """The SAC learner for one configuration and environment (see the module docstring).
+
+    ``env``: a batched, auto-resetting Brax env (``pushjax.wrappers.wrap_for_training``)
+    whose ``info`` holds ``final_obs`` and ``truncation``."""
+
+    def __init__(self, cfg: TrainConfig, env, obs_size: int, action_size: int, plan: Layout):
+        self.cfg, self.env, self.plan = cfg, env, plan
+        self.sac = cfg.sac
+        self.obs_size, self.action_size = obs_size, action_size
+        self.nets: sac_networks.SACNetworks = make_networks(cfg.sac, obs_size, action_size)
+        self.dist = self.nets.parametric_action_distribution
+        self.opt = _optimizer(cfg.sac)
+        self.target_entropy = target_entropy(cfg.sac, action_size)
+        self.learn_alpha = cfg.sac.alpha is None
+        self.axis = AXIS  # the program is always pmap-ed (one device: the collectives are no-ops)
+        self.metric_keys: tuple[str, ...] = ()  # set by init_stats from the env's episode metrics
+
+    # -- state ----------------------------------------------------------------------------
+    def init(self, key: jax.Array) -> LearnerState:
+        """A fresh learner state (unreplicated)."""
+        k_pol, k_q, key = jax.random.split(key, 3)
+        policy_params = self.nets.policy_network.init(k_pol)
+        q_params = self.nets.q_network.init(k_q)
+        alpha0 = self.sac.alpha_init if self.learn_alpha else self.sac.alpha
+        log_alpha = jnp.asarray(math.log(max(alpha0, 1e-30)), jnp.float32)
+        norm = running_statistics.init_state(specs.Array((self.obs_size,), jnp.float32))
+        return LearnerState(policy_params=policy_params, q_params=q_params, target_q_params=q_params,
+                            log_alpha=log_alpha, policy_opt=self.opt.init(policy_params),
+                            q_opt=self.opt.init(q_params), alpha_opt=self.opt.init(log_alpha),
+                            normalizer=norm, env_steps=jnp.zeros((), jnp.int32),
+                            grad_steps=jnp.zeros((), jnp.int32), key=key)
+
+    def init_buffer(self) -> replay.ReplayBuffer:
+        return replay.init(self.plan.capacity_per_device, self.obs_size, self.action_size)
+
+    def init_stats(self, env_state) -> EpisodeStats:
+        """Zero stats for a batch ``env_state`` (one device's)."""
+        ep = env_state.info["episode_metrics"]
+        self.metric_keys = tuple(sorted(ep))
+        n = env_state.done.shape[0]
+        return EpisodeStats(jnp.zeros((n,)), {k: jnp.zeros((n,)) for k in self.metric_keys},
+                            jnp.zeros((3,)), jnp.zeros(()))
+
+    # -- losses (Brax's SAC losses, with the discount carrying termination only) ------------
+    def _alpha_loss(self, log_alpha, policy_params, norm, obs, key):
+        dp = self.nets.policy_network.apply(norm, policy_params, obs)
+        logp = self.dist.log_prob(dp, self.dist.sample_no_postprocessing(dp, key))
+        return jnp.mean(jnp.exp(log_alpha) * jax.lax.stop_gradient(-logp - self.target_entropy))
+
+    def _critic_loss(self, q_params, policy_params, norm, target_q_params, alpha, tr: replay.Transition, key):
+        q = self.nets.q_network.apply(norm, q_params, tr.obs, tr.action)
+        dp = self.nets.policy_network.apply(norm, policy_params, tr.next_obs)
+        raw = self.dist.sample_no_postprocessing(dp, key)
+        logp = self.dist.log_prob(dp, raw)
+        next_q = self.nets.q_network.apply(norm, target_q_params, tr.next_obs, self.dist.postprocess(raw))
+        next_v = jnp.min(next_q, axis=-1) - alpha * logp
+        target = jax.lax.stop_gradient(tr.reward * self.sac.reward_scaling + tr.discount * self.sac.discount * next_v)
+        return 0.5 * jnp.mean(jnp.square(q - target[:, None]))
+
+    def _actor_loss(self, policy_params, norm, q_params, alpha, obs, key):
+        dp = self.nets.policy_network.apply(norm, policy_params, obs)
+        raw = self.dist.sample_no_postprocessing(dp, key)
+        logp = self.dist.log_prob(dp, raw)
+        q = self.nets.q_network.apply(norm, q_params, obs, self.dist.postprocess(raw))
+        return jnp.mean(alpha * logp - jnp.min(q, axis=-1))
+
+    def _step(self, loss_fn, params, opt_state, *args):
+        loss, grads = jax.value_and_grad(loss_fn)(params, *args)
+        grads = jax.lax.pmean(grads, self.axis)
+        loss = jax.lax.pmean(loss, self.axis)
+        updates, opt_state = self.opt.update(grads, opt_state, params)
+        return optax.apply_updates(params, updates), opt_state, loss
+
+    def update(self, s: LearnerState, tr: replay.Transition, key) -> tuple[LearnerState, jax.Array]:
+        """One SAC gradient update on the minibatch ``tr``: (new state, [critic, actor, alpha])."""
+        k_alpha, k_critic, k_actor = jax.random.split(key, 3)
+        log_alpha, alpha_opt = s.log_alpha, s.alpha_opt
+        if self.learn_alpha:
+            log_alpha, alpha_opt, _ = self._step(self._alpha_loss, log_alpha, alpha_opt, s.policy_params,
+                                                 s.normalizer, tr.obs, k_alpha)
+        alpha = jnp.exp(log_alpha)
+        q_params, q_opt, critic_loss = self._step(self._critic_loss, s.q_params, s.q_opt, s.policy_params,
+                                                  s.normalizer, s.target_q_params, alpha, tr, k_critic)
+        policy_params, policy_opt, actor_loss = self._step(self._actor_loss, s.policy_params, s.policy_opt,
+                                                           s.normalizer, q_params, alpha, tr.obs, k_actor)
+        tau = self.sac.tau
+        target = jax.tree.map(lambda t, q: (1 - tau) * t + tau * q, s.target_q_params, q_params)
+        s = s.replace(policy_params=policy_params, q_params=q_params, target_q_params=target,
+                      log_alpha=log_alpha, policy_opt=policy_opt, q_opt=q_opt, alpha_opt=alpha_opt,
+                      grad_steps=s.grad_steps + 1)
+        return s, jnp.stack([critic_loss, actor_loss, alpha])
+
+    def _updates(self, s: LearnerState, buf: replay.ReplayBuffer, key) -> tuple[LearnerState, jax.Array]:
+        """``grad_updates_per_step`` updates, each on a fresh minibatch of this device's buffer."""
+        def body(s, k):
+            k_sample, k_update = jax.random.split(k)
+            return self.update(s, replay.sample(buf, k_sample, self.plan.batch_per_device), k_update)
+        s, losses = jax.lax.scan(body, s, jax.random.split(key, self.sac.grad_updates_per_step))
+        return s, jnp.sum(losses, axis=0)
+
+    # -- the program ------------------------------------------------------------------------
+    def _local_key(self, key):
+        """This device's key: the state's key is identical on every device."""
+        return jax.random.fold_in(key, jax.lax.axis_index(self.axis))
+
+    def chunk(self, s: LearnerState, env_state, buf: replay.ReplayBuffer, stats: EpisodeStats, evaluating):
+        """``steps_per_call`` vectorized steps (see the module docstring). ``evaluating``: a
+        bool scalar. Returns (state, env_state, buffer, stats)."""
+        evaluating = jnp.asarray(evaluating, bool)
+        training = ~evaluating
+        n_total = self.plan.devices * self.plan.envs_per_device
+
+        def one_step(carry, _):
+            s, es, buf, st = carry
+            key, k_act, k_upd = jax.random.split(s.key, 3)
+            s = s.replace(key=key)
+            dp = self.nets.policy_network.apply(s.normalizer, s.policy_params, es.obs)
+            sampled = self.dist.sample(dp, self._local_key(k_act))
+            action = jnp.where(evaluating, self.dist.mode(dp), sampled)
+            ns = self.env.step(es, action)
+            done = ns.done
+            termination = done * (1 - ns.info["truncation"])
+            tr = replay.Transition(es.obs, action, ns.reward, 1.0 - termination, ns.info["final_obs"])
+            buf = jax.lax.cond(training, lambda b: replay.insert(b, tr), lambda b: b, buf)
+            norm = running_statistics.update(s.normalizer, es.obs, pmap_axis_name=self.axis)
+            s = s.replace(normalizer=jax.tree.map(lambda new, old: jnp.where(training, new, old), norm, s.normalizer),
+                          env_steps=s.env_steps + jnp.where(training, n_total, 0).astype(jnp.int32))
+            ready = training & (buf.size >= self.plan.min_replay_per_device)
+            s, loss = jax.lax.cond(ready, lambda s: self._updates(s, buf, self._local_key(k_upd)),
+                                   lambda s: (s, jnp.zeros((3,))), s)
+            counted = done * jnp.where(evaluating, st.count == 0, True)
+            ep = ns.info["episode_metrics"]
+            st = EpisodeStats(st.count + counted, {k: st.sums[k] + counted * ep[k] for k in self.metric_keys},
+                              st.loss + loss, st.updates + jnp.where(ready, self.sac.grad_updates_per_step, 0))
+            return (s, ns, buf, st), None
+
+        (s, env_state, buf, stats), _ = jax.lax.scan(one_step, (s, env_state, buf, stats), None,
+                                                     length=self.plan.steps_per_call)
+        return s, env_state, buf, stats
+
+
+def summarize(stats: EpisodeStats) -> dict:
+    """Brax-style figures from (device-stacked) stats: ``eval/episode_<metric>`` (mean over
+    finished episodes of the per-episode sum), ``eval/avg_episode_length``, episode count,
+    mean critic / actor loss and alpha over the updates."""
+    import numpy as np  # noqa: PLC0415
+
+    count = float(np.sum(stats.count))
+    out = {"episodes": count}
+    for k, v in stats.sums.items():
+        mean = float(np.sum(v)) / count if count else float("nan")
+        if k == "sum_reward":
+            out["eval/episode_reward"] = mean
+        elif k == "length":
+            out["eval/avg_episode_length"] = mean
+        else:
+            out[f"eval/episode_{k}"] = mean
+    updates = float(np.mean(stats.updates))  # identical on every device
+    loss = np.asarray(stats.loss).reshape(-1, 3).mean(axis=0) / max(updates, 1)
+    if updates:
+        out.update({"training/critic_loss": float(loss[0]), "training/actor_loss": float(loss[1]),
+                    "training/alpha": float(loss[2])})
+    out["updates"] = updates
+    return out
+
+
+def replicate(tree, devices: int):
+    return jax.tree.map(lambda x: jnp.broadcast_to(x, (devices,) + jnp.shape(x)), tree)
+
+
+def unreplicate(tree):
+    return jax.tree.map(lambda x: x[0], tree)
+
+
+def policy_params(s: LearnerState) -> tuple:
+    """(normalizer, policy parameters): what ``pushjax.policy`` needs to act."""
+    return s.normalizer, s.policy_params
+
+
+def make_programs(learner: Learner) -> tuple[Callable, Callable]:
+    """(reset, chunk) as pmap-ed programs over the layout's devices. ``reset(keys)`` takes
+    (devices, envs_per_device, 2) keys; ``chunk`` donates its env state, buffer and stats."""
+    reset = jax.pmap(learner.env.reset, axis_name=AXIS)
+    chunk = jax.pmap(learner.chunk, axis_name=AXIS, donate_argnums=(1, 2, 3))
+    return reset, chunk
+

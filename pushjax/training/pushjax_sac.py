@@ -1,0 +1,159 @@
+"""``--algo pushjax``: epochs of the learner's compiled program, evaluations, checkpoints.
+
+Per epoch: ``calls_per_epoch`` calls of the program in training mode, then an evaluation
+(``eval_batches`` fresh batches of ``num_envs`` randomized episodes, the actor's mode, the
+first episode of each environment counted; so at least ``eval_episodes`` episodes). An
+evaluation before training comes first, as with Brax.
+
+Compile time: the reset and the program are compiled ahead of time (``lower().compile()``)
+and the seconds each took are logged in every epoch record (``compile_s``), so a cold and
+a warm start can be told apart (with the persistent compile cache the second is a load).
+"""
+from __future__ import annotations
+
+import sys
+import time
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from pushjax.config import TrainConfig
+from pushjax.mjx_env import PushEnv
+from pushjax.training import checkpoint as ckpt
+from pushjax.training import learner as lrn
+from pushjax.wrappers import wrap_for_training
+
+
+def _bar(total: int, desc: str, enabled: bool):
+    """A tqdm progress bar (ETA within the epoch) on stderr, or None (quiet, or no tqdm)."""
+    if not enabled:
+        return None
+    try:
+        from tqdm import tqdm  # noqa: PLC0415
+    except ImportError:
+        return None
+    return tqdm(total=total, desc=desc, unit="step", unit_scale=True, leave=False, file=sys.stderr,
+                dynamic_ncols=True, mininterval=0.5)
+
+
+class Program:
+    """The compiled reset and chunk programs of one learner, with their compile seconds."""
+
+    def __init__(self, learner: lrn.Learner, state, env_keys, buffer):
+        reset, chunk = lrn.make_programs(learner)
+        t = time.perf_counter()
+        self.reset = reset.lower(env_keys).compile()
+        self.compile_reset_s = time.perf_counter() - t
+        env_state = self.reset(env_keys)
+        stats = self.zero_stats(learner, env_state)
+        flag = jnp.zeros((learner.plan.devices,), bool)
+        t = time.perf_counter()
+        self.chunk = chunk.lower(state, env_state, buffer, stats, flag).compile()
+        self.compile_chunk_s = time.perf_counter() - t
+        self.learner = learner
+        self.first_env_state = env_state
+        self.train_flag = flag
+        self.eval_flag = jnp.ones((learner.plan.devices,), bool)
+
+    @staticmethod
+    def zero_stats(learner: lrn.Learner, env_state) -> lrn.EpisodeStats:
+        one = learner.init_stats(lrn.unreplicate(env_state))
+        return lrn.replicate(one, learner.plan.devices)
+
+    @property
+    def compile_s(self) -> dict:
+        return {"reset": round(self.compile_reset_s, 2), "chunk": round(self.compile_chunk_s, 2)}
+
+
+def _env_keys(key, plan: lrn.Layout):
+    return jax.random.split(key, plan.devices * plan.envs_per_device).reshape(plan.devices, plan.envs_per_device, -1)
+
+
+def run(cfg: TrainConfig, devices: int, steps: int, epochs: int, resume, sink, *, progress: bool = True) -> tuple:
+    """Train ``steps`` env steps in ``epochs`` epochs, reporting to ``sink``; returns the final
+    (normalizer, policy) parameters."""
+    plan = lrn.layout(cfg, devices, steps, epochs)
+    env = PushEnv(cfg.env, max_worlds=plan.envs_per_device)
+    learner = lrn.Learner(cfg, wrap_for_training(env, cfg.env.task.max_steps), env.observation_size,
+                          env.action_size, plan)
+    key = jax.random.PRNGKey(cfg.seed)
+    k_init, k_env, k_eval = jax.random.split(key, 3)
+    state = learner.init(k_init)
+    buffer_r = lrn.replicate(learner.init_buffer(), devices)
+    if resume is not None:
+        state = ckpt.restore(state, resume.learner_state, "learner state")
+        if resume.replay_buffer is not None:  # saved by a run on the same number of devices
+            buffer_r = ckpt.restore(buffer_r, resume.replay_buffer, "replay buffer")
+        k_env = jax.random.fold_in(k_env, int(state.env_steps))  # fresh episodes, not a replay
+    state_r = lrn.replicate(jax.tree.map(jnp.asarray, state), devices)
+    buffer_r = jax.tree.map(jnp.asarray, buffer_r)
+
+    program = Program(learner, state_r, _env_keys(k_env, plan), buffer_r)
+    env_state = program.first_env_state
+    compile_s = program.compile_s
+    print(f"compiled in {sum(compile_s.values()):.1f} s (reset {compile_s['reset']:.1f} s, "
+          f"training/evaluation program {compile_s['chunk']:.1f} s); {plan.devices} device(s) x "
+          f"{plan.envs_per_device} envs, {plan.calls_per_epoch} calls x {plan.steps_per_call} steps per epoch",
+          file=sys.stderr, flush=True)
+
+    def evaluate(state_r, buffer_r, epoch):
+        total = None
+        for b in range(plan.eval_batches):
+            es = program.reset(_env_keys(jax.random.fold_in(k_eval, epoch * 1000 + b), plan))
+            st = program.zero_stats(learner, es)
+            for _ in range(plan.eval_calls):
+                state_r, es, buffer_r, st = program.chunk(state_r, es, buffer_r, st, program.eval_flag)
+            total = st if total is None else jax.tree.map(jnp.add, total, st)
+        return state_r, buffer_r, lrn.summarize(jax.device_get(total))
+
+    def report(state_r, buffer_r, metrics, train_s, epoch_steps, train_summary):
+        s = lrn.unreplicate(state_r)
+        extra = {"compile_s": compile_s, "grad_steps": int(s.grad_steps),
+                 "eval_episodes_run": int(metrics["episodes"])}
+        if train_summary is not None:
+            extra.update(train_success_rate=train_summary.get("eval/episode_success", float("nan")),
+                         train_return=train_summary.get("eval/episode_reward", float("nan")),
+                         train_episodes=int(train_summary["episodes"]))
+        if devices > 1:
+            extra["devices_in_sync"] = _in_sync(state_r)
+        m = dict(metrics)
+        m["training/sps"] = epoch_steps / train_s if train_s > 0 else float("nan")
+        if train_summary is not None:
+            for k in ("training/critic_loss", "training/actor_loss"):
+                if k in train_summary:
+                    m[k] = train_summary[k]
+        m["training/alpha"] = float(np.exp(s.log_alpha))
+        policy = jax.device_get(lrn.policy_params(s))
+        buf = jax.device_get(buffer_r) if cfg.save_replay_buffer else None
+        sink(int(s.env_steps), m, policy=policy, learner_state=jax.device_get(s), replay_buffer=buf, extra=extra)
+        return policy
+
+    start_epoch = sink.epoch + 1
+    state_r, buffer_r, metrics = evaluate(state_r, buffer_r, start_epoch)
+    policy = report(state_r, buffer_r, metrics, 0.0, 0, None)
+    for epoch in range(start_epoch + 1, start_epoch + 1 + epochs):
+        stats = program.zero_stats(learner, env_state)
+        bar = _bar(plan.env_steps_per_epoch, f"epoch {epoch}/{cfg.epochs}", progress)
+        t = time.perf_counter()
+        for _ in range(plan.calls_per_epoch):
+            state_r, env_state, buffer_r, stats = program.chunk(state_r, env_state, buffer_r, stats,
+                                                                program.train_flag)
+            if bar is not None:
+                jax.block_until_ready(stats.updates)
+                bar.update(plan.env_steps_per_epoch // plan.calls_per_epoch)
+        jax.block_until_ready(state_r.env_steps)
+        train_s = time.perf_counter() - t
+        if bar is not None:
+            bar.close()
+        train_summary = lrn.summarize(jax.device_get(stats))
+        state_r, buffer_r, metrics = evaluate(state_r, buffer_r, epoch)
+        policy = report(state_r, buffer_r, metrics, train_s, plan.env_steps_per_epoch, train_summary)
+    return policy
+
+
+def _in_sync(state_r) -> bool:
+    from pushjax.training.sac import replicas_identical  # noqa: PLC0415
+
+    return replicas_identical((state_r.policy_params, state_r.q_params, state_r.target_q_params, state_r.log_alpha))
+

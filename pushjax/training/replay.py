@@ -1,0 +1,66 @@
+"""A uniform replay buffer as plain JAX arrays (jit-, scan- and pmap-friendly).
+
+One ring of ``capacity`` transitions per device. Each vectorized environment step inserts
+one transition per environment with ``dynamic_update_slice`` (the capacity is a multiple
+of the batch of environments, so a batch never wraps); sampling draws indices uniformly
+from the filled part.
+
+A transition (all float32): ``obs`` (n, obs_size), ``action`` (n, act_size), ``reward``
+(n,), ``discount`` (n,): 0 after a termination (success, failure, non-finite physics), 1
+otherwise, including time-limit truncation, whose ``next_obs`` is the episode's true last
+observation (``pushjax.wrappers`` keeps it), so the critic bootstraps through it.
+"""
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+
+
+class Transition(NamedTuple):
+    obs: jax.Array
+    action: jax.Array
+    reward: jax.Array
+    discount: jax.Array
+    next_obs: jax.Array
+
+
+class ReplayBuffer(NamedTuple):
+    data: Transition
+    insert_at: jax.Array   # int32: next row written
+    size: jax.Array        # int32: rows holding data (<= capacity)
+
+    @property
+    def capacity(self) -> int:
+        return int(self.data.reward.shape[0])
+
+
+def ring_capacity(requested: int, batch: int) -> int:
+    """The largest multiple of ``batch`` that is <= ``requested`` (at least ``batch``)."""
+    return max(batch, (requested // batch) * batch)
+
+
+def init(capacity: int, obs_size: int, action_size: int) -> ReplayBuffer:
+    z = lambda *s: jnp.zeros(s, jnp.float32)  # noqa: E731
+    data = Transition(z(capacity, obs_size), z(capacity, action_size), z(capacity), z(capacity),
+                      z(capacity, obs_size))
+    return ReplayBuffer(data, jnp.zeros((), jnp.int32), jnp.zeros((), jnp.int32))
+
+
+def insert(buf: ReplayBuffer, batch: Transition) -> ReplayBuffer:
+    """Write ``n`` transitions at ``insert_at`` (``capacity`` must be a multiple of ``n``)."""
+    n = batch.reward.shape[0]
+    cap = buf.capacity
+    if cap % n:
+        raise ValueError(f"replay capacity {cap} is not a multiple of the insert batch {n}")
+    at = buf.insert_at
+    data = jax.tree.map(lambda store, x: jax.lax.dynamic_update_slice_in_dim(store, x.astype(store.dtype), at, 0),
+                        buf.data, batch)
+    return ReplayBuffer(data, (at + n) % cap, jnp.minimum(buf.size + n, cap))
+
+
+def sample(buf: ReplayBuffer, key: jax.Array, batch_size: int) -> Transition:
+    """``batch_size`` transitions drawn uniformly (with replacement) from the filled rows."""
+    idx = jax.random.randint(key, (batch_size,), 0, jnp.maximum(buf.size, 1))
+    return jax.tree.map(lambda store: jnp.take(store, idx, axis=0), buf.data)
