@@ -1,17 +1,19 @@
-"""Train the pushing policy with Brax SAC on the MJX environment.
+"""Train the pushing policy with SAC on the MJX environment.
 
-  python train.py --num-envs 64                 # the paper's settings (contact reward)
-  python train.py --preset fast                 # our fastest GPU settings
+  python train.py                               # the measured best recipe (preset fast)
+  python train.py --num-envs 64                 # the same with 64 environments
+  python train.py --preset paper                # the paper's settings (Eq. 6 alone, UTD 1, 3M steps)
   python train.py --preset smoke                # a CPU run of a few minutes
+  python train.py --algo brax                   # Brax's own sac.train (the reference learner)
   python train.py --reward baseline --seed 1
   python train.py --resume runs/contact-s0      # continue a killed run
   python train.py --resume runs/contact-s0 --total-steps 960000 --epochs 12   # extend a finished one
   python train.py --preset fast --seed 3 --print-config   # show the configuration, train nothing
 
-Every option defaults to the paper where the paper gives a value (SAC: batch 100, lr 1e-3,
-buffer 1e6, discount 0.99, polyak 0.995, alpha 0.2; 150 epochs x 20,000 steps; 50
-evaluation episodes per epoch). A preset replaces the defaults; options given on the
-command line override the preset. Options must be spelled out (--num-env is an error, not
+Options default to the preset (fast unless --preset names another); where a preset is
+silent, to the paper's value (SAC: batch 100, lr 1e-3, buffer 1e6, discount 0.99, polyak
+0.995, alpha 0.2; 150 epochs x 20,000 steps; 50 evaluation episodes per epoch); the help
+below gives the paper's values. Options given on the command line override the preset. Options must be spelled out (--num-env is an error, not
 --num-envs). Ctrl-C stops a run at once (exit code 130) and says how to resume it.
 """
 from __future__ import annotations
@@ -30,9 +32,12 @@ from typing import Callable
 
 PROCESS_START = time.time()  # metrics' wall_s counts from here: imports, model load, compile, training
 
+DEFAULT_PRESET = "fast"
 PRESETS = {
-    # Paper settings (no overrides).
-    "paper": {},
+    # The paper (section 3.4, the SpinningUp SAC defaults): batch 100, lr 1e-3, buffer 1e6,
+    # discount 0.99, polyak 0.995, alpha 0.2 fixed, Eq. 6 unshaped, 3M steps, and SpinningUp's
+    # one gradient update per environment step (UTD 1): with 64 envs, 64 updates per vectorized step.
+    "paper": dict(grad_updates_per_step="num_envs"),
     # GPU: the settings that learned on the CPU (256 envs x 32 updates per step, UTD 1/8, 128x128
     # networks; BENCHMARKS.md), which on the GPU are bound by latency, not by the batch.
     # success_bonus, progress shaping: Eq. 6 pays ~0 for leaning on the object, as much as for
@@ -95,11 +100,12 @@ def parser() -> argparse.ArgumentParser:
     p = _Parser(prog="train.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter,
                 allow_abbrev=False)
     p.add_argument("--preset", choices=sorted(PRESETS), default=None,
-                   help="a bundle of settings: paper (default), fast (GPU), smoke (CPU, minutes)")
+                   help=f"a bundle of settings: fast (the measured best recipe, default), paper (the paper's "
+                        f"settings, UTD 1), smoke (CPU, minutes)")
     p.add_argument("--reward", choices=("contact", "baseline"), default="contact",
                    help="contact: paper Eq. 6 (default); baseline: paper Eq. 7")
     p.add_argument("--object", default="block", help="training object: a built-in name or an object .xml")
-    p.add_argument("--num-envs", type=_positive_int, help="parallel environments (paper-preset default 64)")
+    p.add_argument("--num-envs", type=_positive_int, help="parallel environments (paper: 64)")
     p.add_argument("--total-steps", type=_positive_int, help="environment steps in all (default 3,000,000)")
     p.add_argument("--epochs", type=_positive_int, help="epochs; one evaluation after each (default 150)")
     p.add_argument("--eval-episodes", type=_positive_int, help="evaluation episodes per epoch (default 50)")
@@ -108,7 +114,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--resume", type=pathlib.Path, metavar="DIR",
                    help="continue the run in DIR from its last checkpoint (learner state restored); "
                         "only --total-steps / --epochs (to extend it) and --impl may change")
-    g = p.add_argument_group("SAC (defaults: the paper)")
+    g = p.add_argument_group("SAC (defaults: the preset; in brackets: the paper)")
     g.add_argument("--batch-size", type=_positive_int, help="minibatch size (paper 100)")
     g.add_argument("--learning-rate", "--lr", type=float, help="Adam learning rate (paper 1e-3)")
     g.add_argument("--buffer-size", type=_positive_int, help="replay buffer size (paper 1e6)")
@@ -116,7 +122,8 @@ def parser() -> argparse.ArgumentParser:
     g.add_argument("--tau", type=float, help="target-network rate; polyak = 1 - tau (paper 0.005)")
     g.add_argument("--alpha", type=_alpha, default=None,
                    help="entropy coefficient: a number (paper: 0.2, fixed) or 'auto' (learned, Brax's default)")
-    g.add_argument("--grad-updates-per-step", type=_positive_int, help="gradient updates per environment step (1)")
+    g.add_argument("--grad-updates-per-step", type=_positive_int, help="gradient updates per vectorized environment step (paper preset: = --num-envs, "
+                        "one update per environment step)")
     g.add_argument("--hidden", type=_sizes, help="hidden layer sizes for actor and critics (256,256)")
     g.add_argument("--min-replay", type=_positive_int, help="transitions collected before learning (1000)")
     g.add_argument("--critic-layer-norm", action="store_true", default=None,
@@ -155,10 +162,14 @@ def parser() -> argparse.ArgumentParser:
 def build_config(args):
     from pushjax.config import EnvConfig, SACConfig, TaskConfig, TrainConfig  # noqa: PLC0415
 
-    preset = PRESETS[args.preset or "paper"]
+    preset = PRESETS[args.preset or DEFAULT_PRESET]
     pick = lambda cli, key, default: cli if cli is not None else preset.get(key, default)  # noqa: E731
     sac_d, cfg_d, task_d = SACConfig(), TrainConfig(), TaskConfig()
     alpha = {None: sac_d.alpha, "auto": None}.get(args.alpha, args.alpha)
+    num_envs = pick(args.num_envs, "num_envs", cfg_d.num_envs)
+    updates = pick(args.grad_updates_per_step, "grad_updates_per_step", sac_d.grad_updates_per_step)
+    if updates == "num_envs":  # UTD 1: one update per environment step
+        updates = num_envs
     sac = SACConfig(
         batch_size=pick(args.batch_size, "batch_size", sac_d.batch_size),
         learning_rate=pick(args.learning_rate, "learning_rate", sac_d.learning_rate),
@@ -166,7 +177,7 @@ def build_config(args):
         discount=pick(args.discount, "discount", sac_d.discount),
         tau=pick(args.tau, "tau", sac_d.tau),
         alpha=alpha,
-        grad_updates_per_step=pick(args.grad_updates_per_step, "grad_updates_per_step", sac_d.grad_updates_per_step),
+        grad_updates_per_step=updates,
         hidden_sizes=pick(args.hidden, "hidden_sizes", sac_d.hidden_sizes),
         min_replay_size=pick(args.min_replay, "min_replay_size", sac_d.min_replay_size),
         critic_layer_norm=pick(args.critic_layer_norm, "critic_layer_norm", sac_d.critic_layer_norm),
@@ -184,7 +195,7 @@ def build_config(args):
     env = EnvConfig(object_name=args.object, impl=args.impl, task=task)
     return TrainConfig(
         env=env, sac=sac,
-        num_envs=pick(args.num_envs, "num_envs", cfg_d.num_envs),
+        num_envs=num_envs,
         total_steps=pick(args.total_steps, "total_steps", cfg_d.total_steps),
         epochs=pick(args.epochs, "epochs", cfg_d.epochs),
         eval_episodes=pick(args.eval_episodes, "eval_episodes", cfg_d.eval_episodes),

@@ -1,7 +1,7 @@
-"""Training: a tiny Brax SAC run end to end, fixed vs learned alpha, resume, CLI errors."""
+"""Training: a tiny run of the pushjax learner end to end, fixed vs learned alpha, resume
+(bit-for-bit), CLI errors."""
 import json
 import math
-import pickle
 
 import numpy as np
 import pytest
@@ -11,18 +11,23 @@ from pushjax.config import EnvConfig, SACConfig, TaskConfig, TrainConfig
 TINY_TASK = TaskConfig(max_steps=10)
 
 
-def tiny(alpha, total_steps, epochs=1):
+def tiny(alpha, total_steps, epochs=1, **kw):
     return TrainConfig(env=EnvConfig(task=TINY_TASK), num_envs=4, total_steps=total_steps, epochs=epochs,
-                       eval_episodes=2, seed=0,
+                       eval_episodes=2, seed=0, steps_per_call=5,
                        sac=SACConfig(batch_size=16, min_replay_size=16, hidden_sizes=(16, 16), alpha=alpha,
-                                     replay_buffer_size=2000))
+                                     replay_buffer_size=2000), **kw)
+
+
+def saved_learner_state(checkpoint_dir):
+    from pushjax.training import checkpoint as ckpt
+    return ckpt.load_learner_state(checkpoint_dir)
 
 
 @pytest.fixture(scope="module")
 def fixed_run(tmp_path_factory):
     from pushjax.training import sac
     d = tmp_path_factory.mktemp("fixed")
-    res = sac.train(tiny(0.2, 120), d, quiet=True)
+    res = sac.train(tiny(0.2, 120, save_replay_buffer=True), d, quiet=True)
     return d, res
 
 
@@ -48,9 +53,10 @@ def test_best_checkpoint_holds_the_best_evaluation(fixed_run):
 
 
 def test_fixed_alpha_stays_fixed(fixed_run):
-    d, _ = fixed_run
-    state = pickle.loads((d / "last" / "learner_state.pkl").read_bytes())
-    assert float(np.exp(state.alpha_params)) == pytest.approx(0.2, rel=1e-6)
+    d, res = fixed_run
+    state = saved_learner_state(d / "last")
+    assert int(state["grad_steps"]) > 0
+    assert float(np.exp(state["log_alpha"])) == pytest.approx(0.2, rel=1e-6)
 
 
 def test_resume_continues_the_step_counter_and_auto_alpha_moves(fixed_run, tmp_path):
@@ -64,8 +70,39 @@ def test_resume_continues_the_step_counter_and_auto_alpha_moves(fixed_run, tmp_p
     steps = [r["env_steps"] for r in res2.records]
     assert steps[0] == start and res2.records[0].get("resumed")  # the restored policy's re-evaluation
     assert steps == sorted(steps)
-    state = pickle.loads((tmp_path / "last" / "learner_state.pkl").read_bytes())
-    assert not math.isclose(float(np.exp(state.alpha_params)), 0.2, rel_tol=1e-6)  # learned alpha moved
+    state = saved_learner_state(tmp_path / "last")
+    assert not math.isclose(float(np.exp(state["log_alpha"])), 0.2, rel_tol=1e-6)  # learned alpha moved
+    # Bit-for-bit: the restored policy's re-evaluation draws the same episodes (same epoch key) as
+    # the evaluation it was saved after, so every figure must be identical.
+    saved = res.records[-1]
+    for k in ("mean_return", "final_distance_m", "success_rate", "mean_episode_length"):
+        assert res2.records[0][k] == saved[k], k
+    before = saved_learner_state(d / "last")
+    assert int(state["grad_steps"]) > int(before["grad_steps"]) and int(state["env_steps"]) > int(before["env_steps"])
+
+
+def test_learner_state_round_trips_bit_for_bit(fixed_run):
+    """msgpack state dict -> the learner's template -> msgpack gives the same bytes."""
+    from pushjax.training import checkpoint as ckpt
+    from pushjax.training.pushjax_sac import build_learner
+    d, _ = fixed_run
+    cfg = tiny(0.2, 120, save_replay_buffer=True)
+    learner = build_learner(cfg, devices=1)
+    raw = (d / "last" / ckpt.LEARNER).read_bytes()
+    restored = ckpt.restore(learner.init(__import__("jax").random.PRNGKey(1)), ckpt.load_learner_state(d / "last"))
+    assert ckpt.state_bytes(restored) == raw
+
+
+def test_replay_buffer_is_saved_with_terminations_and_truncations_told_apart(fixed_run):
+    from pushjax.training import checkpoint as ckpt
+    d, res = fixed_run
+    buf = ckpt.load_replay_buffer(d / "last")
+    size = int(np.asarray(buf["size"]).reshape(-1)[0])
+    assert size == res.env_steps  # 120 transitions, every step of the 4 envs
+    disc = np.asarray(buf["data"]["discount"]).reshape(-1)[:size]
+    # 10-step episodes end by truncation (discount 1, bootstrapped) unless they end by a
+    # termination (discount 0); with a random policy nearly all are truncations.
+    assert set(np.unique(disc)) <= {0.0, 1.0} and disc.mean() > 0.9
 
 
 @pytest.mark.parametrize("argv,msg", [

@@ -70,13 +70,19 @@ def _env_keys(key, plan: lrn.Layout):
     return jax.random.split(key, plan.devices * plan.envs_per_device).reshape(plan.devices, plan.envs_per_device, -1)
 
 
+def build_learner(cfg: TrainConfig, devices: int, steps: int | None = None, epochs: int | None = None) -> lrn.Learner:
+    """The learner of ``cfg`` over ``devices`` on a freshly built PushEnv (not compiled yet)."""
+    plan = lrn.layout(cfg, devices, steps, epochs)
+    env = PushEnv(cfg.env, max_worlds=plan.envs_per_device)
+    return lrn.Learner(cfg, wrap_for_training(env, cfg.env.task.max_steps), env.observation_size,
+                       env.action_size, plan)
+
+
 def run(cfg: TrainConfig, devices: int, steps: int, epochs: int, resume, sink, *, progress: bool = True) -> tuple:
     """Train ``steps`` env steps in ``epochs`` epochs, reporting to ``sink``; returns the final
     (normalizer, policy) parameters."""
-    plan = lrn.layout(cfg, devices, steps, epochs)
-    env = PushEnv(cfg.env, max_worlds=plan.envs_per_device)
-    learner = lrn.Learner(cfg, wrap_for_training(env, cfg.env.task.max_steps), env.observation_size,
-                          env.action_size, plan)
+    learner = build_learner(cfg, devices, steps, epochs)
+    plan = learner.plan
     key = jax.random.PRNGKey(cfg.seed)
     k_init, k_env, k_eval = jax.random.split(key, 3)
     state = learner.init(k_init)

@@ -1,0 +1,176 @@
+"""The pushjax SAC learner's pieces, without physics: updates on a toy problem, alpha fixed or
+learned, the replay ring, the wrapper's final observation, and option checks."""
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from pushjax.config import ConfigError, SACConfig, TrainConfig
+from pushjax.training import learner as lrn
+from pushjax.training import replay
+
+A_STAR = np.array([0.5, -0.3, 0.2], np.float32)  # the toy bandit's best action
+
+
+def toy_learner(alpha=0.01, **sac):
+    cfg = TrainConfig(num_envs=4, sac=SACConfig(batch_size=64, hidden_sizes=(32, 32), alpha=alpha,
+                                                replay_buffer_size=4096, min_replay_size=64, **sac))
+    return lrn.Learner(cfg, None, obs_size=2, action_size=3, plan=lrn.layout(cfg, 1))
+
+
+def bandit_buffer(n=2048, seed=0):
+    """One-step episodes (discount 0): reward = -|a - A_STAR|^2, whatever the observation."""
+    rng = np.random.default_rng(seed)
+    obs = rng.uniform(-1, 1, (n, 2)).astype(np.float32)
+    act = rng.uniform(-1, 1, (n, 3)).astype(np.float32)
+    rew = -np.sum((act - A_STAR) ** 2, axis=1).astype(np.float32)
+    buf = replay.init(n, 2, 3)
+    return replay.insert(buf, replay.Transition(obs, act, rew, np.zeros(n, np.float32), obs))
+
+
+def run_updates(learner, state, buf, n):
+    def many(s, key):
+        def body(s, k):
+            k1, k2 = jax.random.split(k)
+            return learner.update(s, replay.sample(buf, k1, 64), k2)
+        return jax.lax.scan(body, s, jax.random.split(key, n))
+    fn = jax.pmap(many, axis_name=lrn.AXIS)
+    s, losses = fn(lrn.replicate(state, 1), jax.random.split(jax.random.PRNGKey(1), 1))
+    return lrn.unreplicate(s), np.asarray(losses[0])
+
+
+@pytest.fixture(scope="module")
+def trained_toy():
+    learner = toy_learner()
+    s0 = learner.init(jax.random.PRNGKey(0))
+    s, losses = run_updates(learner, s0, bandit_buffer(), 2000)
+    return learner, s0, s, losses
+
+
+def test_updates_fit_the_critic_and_move_the_actor_to_the_best_action(trained_toy):
+    learner, s0, s, losses = trained_toy
+    critic = losses[:, 0]
+    assert critic[-50:].mean() < 0.2 * critic[:50].mean()
+    dp = learner.nets.policy_network.apply(s.normalizer, s.policy_params, jnp.zeros((1, 2)))
+    mode = np.asarray(learner.dist.mode(dp))[0]
+    start = np.asarray(learner.dist.mode(learner.nets.policy_network.apply(s0.normalizer, s0.policy_params,
+                                                                          jnp.zeros((1, 2)))))[0]
+    # The stochastic actor's objective shrinks its mode toward 0 while its spread is still wide, so
+    # the test asks for the direction and for most of the way, not for A_STAR itself.
+    cos = mode @ A_STAR / (np.linalg.norm(mode) * np.linalg.norm(A_STAR))
+    assert cos > 0.97 and np.linalg.norm(mode - A_STAR) < 0.7 * np.linalg.norm(start - A_STAR)
+    assert int(s.grad_steps) == 2000
+
+
+def test_fixed_alpha_stays_fixed(trained_toy):
+    _, s0, s, losses = trained_toy
+    assert float(s.log_alpha) == float(s0.log_alpha) == pytest.approx(np.log(0.01))
+    assert np.allclose(losses[:, 2], 0.01)
+
+
+def test_learned_alpha_starts_at_alpha_init_and_moves():
+    learner = toy_learner(alpha=None, alpha_init=0.5)
+    s0 = learner.init(jax.random.PRNGKey(0))
+    assert float(jnp.exp(s0.log_alpha)) == pytest.approx(0.5)
+    s, _ = run_updates(learner, s0, bandit_buffer(), 50)
+    assert abs(float(jnp.exp(s.log_alpha)) - 0.5) > 1e-3
+
+
+def test_target_network_follows_by_polyak_averaging(trained_toy):
+    _, s0, s, _ = trained_toy
+    a = jax.tree.leaves(s.target_q_params)[0]
+    q, q0 = jax.tree.leaves(s.q_params)[0], jax.tree.leaves(s0.q_params)[0]
+    # 2000 updates at tau 0.005: the target has moved from the start toward the critic, not onto it.
+    assert 0 < float(jnp.abs(a - q0).max()) and float(jnp.abs(a - q).max()) > 0
+
+
+def test_weight_decay_selects_adamw():
+    plain, decayed = toy_learner(), toy_learner(weight_decay=0.1)
+    s_p, s_d = plain.init(jax.random.PRNGKey(0)), decayed.init(jax.random.PRNGKey(0))
+    buf = bandit_buffer()
+    (p1, _), (d1, _) = run_updates(plain, s_p, buf, 5), run_updates(decayed, s_d, buf, 5)
+    diff = [float(jnp.abs(x - y).max()) for x, y in zip(jax.tree.leaves(p1.q_params), jax.tree.leaves(d1.q_params))]
+    assert max(diff) > 0  # the decay changed the updates
+
+
+def test_replay_ring_wraps_and_samples_only_filled_rows():
+    buf = replay.init(8, 1, 1)
+    for i in range(3):  # 12 rows into 8: rows 0-3 overwritten by the third insert
+        x = np.full((4, 1), i, np.float32)
+        buf = replay.insert(buf, replay.Transition(x, x, x[:, 0], x[:, 0], x))
+    assert int(buf.size) == 8 and int(buf.insert_at) == 4
+    assert np.asarray(buf.data.reward).tolist() == [2, 2, 2, 2, 1, 1, 1, 1]
+    one = replay.insert(replay.init(8, 1, 1), replay.Transition(*(np.ones((4, 1), np.float32),) * 2,
+                                                              np.ones(4, np.float32), np.ones(4, np.float32),
+                                                              np.ones((4, 1), np.float32)))
+    drawn = replay.sample(one, jax.random.PRNGKey(0), 256)
+    assert np.all(np.asarray(drawn.reward) == 1)  # never the 4 empty rows
+    assert replay.ring_capacity(1000, 64) == 960 and replay.ring_capacity(10, 64) == 64
+
+
+class _CountingEnv:
+    """A Brax-like env whose observation is the step count (for the wrappers)."""
+
+    observation_size, action_size = 1, 1
+
+    def reset(self, rng):
+        from brax.envs.base import State
+        z = jnp.zeros(())
+        info = {"rng": rng, "target": jnp.zeros(2), "mass": z, "friction": z, "servo_pos": jnp.zeros(7),
+                "servo_vel": jnp.zeros(7), "steps": z}
+        return State(pipeline_state=jnp.zeros(1), obs=jnp.zeros(1), reward=z, done=z, metrics={}, info=info)
+
+    def step(self, state, action):
+        t = state.pipeline_state + 1
+        return state.replace(pipeline_state=t, obs=t, reward=jnp.zeros(()), done=jnp.zeros(()))
+
+
+def test_wrapper_keeps_the_true_last_observation_of_a_truncated_episode():
+    from brax.envs.base import Env
+    from pushjax.wrappers import wrap_for_training
+
+    class CountingEnv(_CountingEnv, Env):
+        backend = "test"
+
+    env = wrap_for_training(CountingEnv(), episode_length=3)
+    s = env.reset(jax.random.split(jax.random.PRNGKey(0), 2))
+    for _ in range(3):
+        s = env.step(s, jnp.zeros((2, 1)))
+    assert np.asarray(s.info["truncation"]).tolist() == [1, 1]
+    assert np.asarray(s.obs)[:, 0].tolist() == [0, 0]          # the fresh episode's first observation
+    assert np.asarray(s.info["final_obs"])[:, 0].tolist() == [3, 3]  # what the learner bootstraps from
+
+
+@pytest.mark.parametrize("change,msg", [
+    (dict(sac=SACConfig(batch_size=512, replay_buffer_size=256, min_replay_size=100)), "larger than --buffer-size"),
+    (dict(algo="brax", sac=SACConfig(weight_decay=0.1)), "--algo brax has no --weight-decay"),
+    (dict(algo="brax", save_replay_buffer=True), "--save-replay-buffer"),
+    (dict(algo="sgd"), "unknown --algo"),
+    (dict(sac=SACConfig(alpha_init=0.0)), "--alpha-init"),
+])
+def test_incompatible_options_are_one_line_errors(change, msg):
+    with pytest.raises(ConfigError, match=msg):
+        TrainConfig(**change).validate()
+
+
+def test_layout_splits_over_devices_and_names_what_does_not_divide():
+    cfg = TrainConfig(num_envs=64, total_steps=64_000, epochs=10, eval_episodes=50, steps_per_call=20,
+                      sac=SACConfig(batch_size=100))
+    plan = lrn.layout(cfg, 2)
+    assert (plan.envs_per_device, plan.batch_per_device, plan.eval_batches) == (32, 50, 1)
+    assert plan.calls_per_epoch * plan.steps_per_call * 64 >= 6400 and plan.eval_calls == 5
+    with pytest.raises(ConfigError, match=r"--batch-size \(100\) must be a multiple"):
+        lrn.layout(cfg, 8)  # 64 envs split over 8 devices, a batch of 100 does not
+    with pytest.raises(ConfigError, match=r"--num-envs \(64\) must be a multiple"):
+        lrn.layout(cfg, 3)
+    with pytest.raises(ConfigError, match="--min-replay"):
+        lrn.layout(TrainConfig(sac=SACConfig(min_replay_size=10_000, replay_buffer_size=5000)), 1)
+
+
+def test_paper_preset_is_update_to_data_one():
+    import train
+    cfg = train.build_config(train.parser().parse_args(["--preset", "paper"]))
+    assert cfg.sac.grad_updates_per_step == cfg.num_envs == 64 and cfg.sac.batch_size == 100
+    assert cfg.env.task.progress_shaping_per_m == 0 and cfg.env.task.success_bonus == 0
+    assert cfg.total_steps == 3_000_000 and cfg.sac.alpha == 0.2
+
