@@ -47,9 +47,13 @@ class NeuralPolicy:
         nets = make_networks(self.config.sac, checkpoint.observation_size, checkpoint.action_size)
         make_policy = sac_networks.make_inference_fn(nets)
         norm_state, policy_state = checkpoint.params
-        norm = ckpt.restore(running_statistics.init_state(specs.Array((checkpoint.observation_size,), jnp.float32)),
-                            norm_state, "observation normalizer")
-        pol = ckpt.restore(nets.policy_network.init(jax.random.PRNGKey(0)), policy_state, "policy")
+        try:
+            norm = ckpt.restore(running_statistics.init_state(specs.Array((checkpoint.observation_size,),
+                                                                          jnp.float32)),
+                                norm_state, "observation normalizer")
+            pol = ckpt.restore(nets.policy_network.init(jax.random.PRNGKey(0)), policy_state, "policy")
+        except ckpt.CheckpointError as exc:
+            raise ckpt.CheckpointError(f"checkpoint {checkpoint.path}: {exc}") from None
         params = jax.tree.map(jnp.asarray, (norm, pol))
         try:
             fn = make_policy(params, deterministic=True)

@@ -90,7 +90,7 @@ def _edit_meta(src: pathlib.Path, dst: pathlib.Path, **changes) -> pathlib.Path:
 def test_bad_checkpoint(case, dummy_checkpoint, tmp_path, capsys):
     if case == "corrupt":
         ck = shutil.copytree(dummy_checkpoint, tmp_path / "ck")
-        (ck / "policy.pkl").write_bytes(b"\x80\x04truncated")
+        (ck / "policy.msgpack").write_bytes(b"\x85\xa4trunc")
     elif case == "action_size":
         ck = _edit_meta(dummy_checkpoint, tmp_path / "ck", action_size=4)
     else:

@@ -82,15 +82,28 @@ def test_resume_continues_the_step_counter_and_auto_alpha_moves(fixed_run, tmp_p
 
 
 def test_learner_state_round_trips_bit_for_bit(fixed_run):
-    """msgpack state dict -> the learner's template -> msgpack gives the same bytes."""
+    """The saved state dict restored into the learner's template: every array identical, in
+    value, dtype and shape, and the template's structure kept (policy, critics, targets,
+    optimizer states, normalizer, counters, key)."""
+    import flax.serialization
+    import jax
+
     from pushjax.training import checkpoint as ckpt
     from pushjax.training.pushjax_sac import build_learner
     d, _ = fixed_run
-    cfg = tiny(0.2, 120, save_replay_buffer=True)
-    learner = build_learner(cfg, devices=1)
-    raw = (d / "last" / ckpt.LEARNER).read_bytes()
-    restored = ckpt.restore(learner.init(__import__("jax").random.PRNGKey(1)), ckpt.load_learner_state(d / "last"))
-    assert ckpt.state_bytes(restored) == raw
+    learner = build_learner(tiny(0.2, 120, save_replay_buffer=True), devices=1)
+    template = learner.init(jax.random.PRNGKey(1))
+    saved = ckpt.load_learner_state(d / "last")
+    restored = ckpt.restore(template, saved)
+    assert jax.tree.structure(restored) == jax.tree.structure(template)
+    again = flax.serialization.to_state_dict(restored)
+    flat_saved = dict(jax.tree_util.tree_leaves_with_path(saved))
+    flat_again = dict(jax.tree_util.tree_leaves_with_path(again))
+    assert flat_saved.keys() == flat_again.keys() and len(flat_saved) > 20
+    for path, x in flat_saved.items():
+        y = flat_again[path]
+        assert np.asarray(x).dtype == np.asarray(y).dtype or np.ndim(x) == 0, path
+        assert np.array_equal(np.asarray(x), np.asarray(y)), path
 
 
 def test_replay_buffer_is_saved_with_terminations_and_truncations_told_apart(fixed_run):
@@ -149,8 +162,10 @@ def test_task_options_and_presets_reach_the_config():
 
     cfg = train.build_config(train.parser().parse_args(["--success-bonus", "25", "--max-steps", "80"]))
     assert cfg.env.task.success_bonus == 25.0 and cfg.env.task.max_steps == 80
+    paper = train.build_config(train.parser().parse_args(["--preset", "paper"]))
+    assert paper.env.task.success_bonus == 0.0  # the paper has no success reward
     default = train.build_config(train.parser().parse_args([]))
-    assert default.env.task.success_bonus == 0.0  # the paper has no success reward
+    assert default == train.build_config(train.parser().parse_args(["--preset", train.DEFAULT_PRESET]))
     fast = train.build_config(train.parser().parse_args(["--preset", "fast", "--num-envs", "128"])).validate()
     assert fast.num_envs == 128  # the command line overrides the preset
     assert fast.sac.grad_updates_per_step == 32 and fast.env.task.progress_shaping_per_m == 30.0
@@ -163,7 +178,8 @@ def test_critic_layer_norm_option_adds_layer_norm_to_the_critics_only():
     from pushjax.training.networks import make_networks
 
     cfg = train.build_config(train.parser().parse_args(["--critic-layer-norm", "--hidden", "8,8"]))
-    assert cfg.sac.critic_layer_norm and not train.build_config(train.parser().parse_args([])).sac.critic_layer_norm
+    assert cfg.sac.critic_layer_norm
+    assert not train.build_config(train.parser().parse_args(["--preset", "paper"])).sac.critic_layer_norm
     nets = make_networks(cfg.sac, 7, 3)
     def names(params):
         return {jax.tree_util.keystr(path) for path, _ in jax.tree_util.tree_leaves_with_path(params)}

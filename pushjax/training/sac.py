@@ -68,7 +68,7 @@ class EpochSink:
         self.epoch = start_epoch - 1
         self.start_step, self.start_epoch, self.resumed = start_step, start_epoch, resumed
         # RUN/best: the policy of the best evaluation so far (first of equals), from the first
-        # epoch on; runs can collapse after their peak, and RUN/last and RUN/final hold only the latest.
+        # trained epoch on; runs can collapse after their peak, and RUN/last and RUN/final hold only the latest.
         self.best = best
         self.records: list[dict] = []
 
@@ -90,7 +90,8 @@ class EpochSink:
             meta = {"success_rate": rec["success_rate"], "devices": self.devices}
             ckpt.save(self.run_dir / "last", self.cfg, policy, env_steps=step, epoch=self.epoch,
                       learner_state=learner_state, replay_buffer=replay_buffer, extra=meta)
-            if rec["success_rate"] > self.best:
+            # Not the evaluation before training / of the restored policy (start_epoch).
+            if self.epoch > self.start_epoch and rec["success_rate"] > self.best:
                 self.best = rec["success_rate"]
                 ckpt.save(self.run_dir / "best", self.cfg, policy, env_steps=step, epoch=self.epoch, extra=meta)
         return rec
