@@ -303,6 +303,16 @@ def print_config(args) -> int:
     return 0
 
 
+def _remove_if_empty_run(out: pathlib.Path | None) -> None:
+    """A run directory this command created and that holds nothing but config.json (and an empty
+    TensorBoard log; the run
+    failed before training: bad object file, missing warp-lang) is removed again."""
+    if out is not None and out.is_dir() and {p.name for p in out.iterdir()} <= {"config.json", "tensorboard"}:
+        import shutil  # noqa: PLC0415
+
+        shutil.rmtree(out, ignore_errors=True)
+
+
 def interrupt_message(out: pathlib.Path | None) -> str:
     """What to tell the user after Ctrl-C: how to resume, or that there is nothing to resume."""
     if out is None:
@@ -344,11 +354,13 @@ def main(argv=None, on_run_dir: Callable[[pathlib.Path], None] | None = None) ->
         from pushjax.training import checkpoint as ckpt  # noqa: PLC0415
 
         cfg, out = run_config(args)
+        created = not out.exists()
         if on_run_dir is not None:
             on_run_dir(out)
         result = _train(args, cfg, out)
     except (ConfigError, ObjectFileError, ckpt.CheckpointError) as exc:
         print(f"error: {exc}", file=sys.stderr)
+        _remove_if_empty_run(out if "created" in locals() and created else None)
         return EXIT_USAGE
     except KeyboardInterrupt:
         print(f"\n{interrupt_message(out)}", file=sys.stderr)

@@ -31,7 +31,7 @@ from brax.envs.base import Env, State
 from mujoco import mjx
 
 from pushjax import contact, franka, randomization, servo, task
-from pushjax.config import EnvConfig
+from pushjax.config import ConfigError, EnvConfig
 from pushjax.ik import PandaKinematics
 from pushjax.scene import Scene, build_scene, object_nominal_friction, object_rest_height
 
@@ -48,14 +48,34 @@ def warp_available() -> bool:
     return importlib.util.find_spec("warp") is not None
 
 
+def _warp_sees_the_gpu() -> bool:
+    """On a JAX GPU backend, whether Warp finds a CUDA device too (else it would run on the CPU)."""
+    import warp as wp  # noqa: PLC0415
+
+    wp.config.quiet = True
+    return wp.get_cuda_device_count() > 0
+
+
 def resolve_impl(impl: str) -> str:
-    if impl == "auto":
-        return "warp" if warp_available() else "jax"
-    if impl == "warp" and not warp_available():
-        raise RuntimeError("impl='warp' needs the warp-lang package (pip install warp-lang); or use impl='jax'")
-    if impl not in ("jax", "warp"):
-        raise ValueError(f"unknown physics backend {impl!r}; use auto, jax or warp")
-    return impl
+    """The MJX backend for ``impl``. ``auto``: Warp where warp-lang is installed (on the GPU it
+    measured 1.6-2.1x MJX-JAX's control steps/s, BENCHMARKS.md 2026-12-16; on the CPU ~700x),
+    unless JAX runs on a GPU that Warp cannot see; else JAX. Raises ConfigError (one line)
+    for ``warp`` without warp-lang, or on a GPU that Warp finds no CUDA device for."""
+    if impl not in ("auto", "jax", "warp"):
+        raise ConfigError(f"unknown physics backend {impl!r}; use auto, jax or warp")
+    if impl == "jax":
+        return impl
+    if not warp_available():
+        if impl == "warp":
+            raise ConfigError("--impl warp needs warp-lang: pip install 'pushjax[warp]' (or warp-lang); "
+                              "or use --impl jax")
+        return "jax"
+    if jax.default_backend() == "gpu" and not _warp_sees_the_gpu():
+        if impl == "warp":
+            raise ConfigError("--impl warp: JAX runs on a GPU but Warp finds no CUDA device (check the "
+                              "NVIDIA driver / CUDA for warp-lang); or use --impl jax")
+        return "jax"
+    return "warp"
 
 
 def _quiet_solver_warnings(mx):

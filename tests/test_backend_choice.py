@@ -1,0 +1,43 @@
+"""--impl: which MJX backend runs, and one-line errors when the asked-for one cannot."""
+import pytest
+
+from pushjax import mjx_env
+from pushjax.config import ConfigError
+
+
+def test_warp_without_warp_lang_says_what_to_install(monkeypatch):
+    monkeypatch.setattr(mjx_env, "warp_available", lambda: False)
+    with pytest.raises(ConfigError, match=r"pip install 'pushjax\[warp\]'.*--impl jax"):
+        mjx_env.resolve_impl("warp")
+    assert mjx_env.resolve_impl("auto") == "jax"
+
+
+def test_warp_on_a_gpu_it_cannot_see_names_the_other_backend(monkeypatch):
+    monkeypatch.setattr(mjx_env, "warp_available", lambda: True)
+    monkeypatch.setattr(mjx_env.jax, "default_backend", lambda: "gpu")
+    monkeypatch.setattr(mjx_env, "_warp_sees_the_gpu", lambda: False)
+    with pytest.raises(ConfigError, match="Warp finds no CUDA device.*--impl jax"):
+        mjx_env.resolve_impl("warp")
+    assert mjx_env.resolve_impl("auto") == "jax"
+
+
+def test_auto_prefers_warp_where_it_runs(monkeypatch):
+    monkeypatch.setattr(mjx_env, "warp_available", lambda: True)
+    monkeypatch.setattr(mjx_env.jax, "default_backend", lambda: "gpu")
+    monkeypatch.setattr(mjx_env, "_warp_sees_the_gpu", lambda: True)
+    assert mjx_env.resolve_impl("auto") == "warp"
+    assert mjx_env.resolve_impl("jax") == "jax"
+
+
+def test_unknown_backend():
+    with pytest.raises(ConfigError, match="unknown physics backend 'cuda'"):
+        mjx_env.resolve_impl("cuda")
+
+
+def test_train_reports_a_missing_warp_in_one_line(monkeypatch, capsys, tmp_path):
+    import train
+    monkeypatch.setattr(mjx_env, "warp_available", lambda: False)
+    rc = train.main(["--preset", "smoke", "--impl", "warp", "--out", str(tmp_path / "r")])
+    err = capsys.readouterr().err
+    assert rc == 2 and "needs warp-lang" in err and "Traceback" not in err
+    assert not (tmp_path / "r").exists()  # no run directory left holding only config.json
