@@ -100,8 +100,8 @@ def parser() -> argparse.ArgumentParser:
     p = _Parser(prog="train.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter,
                 allow_abbrev=False)
     p.add_argument("--preset", choices=sorted(PRESETS), default=None,
-                   help=f"a bundle of settings: fast (the measured best recipe, default), paper (the paper's "
-                        f"settings, UTD 1), smoke (CPU, minutes)")
+                   help="a bundle of settings: fast (the measured best recipe, default), paper (the paper's "
+                        "settings, UTD 1), smoke (CPU, minutes)")
     p.add_argument("--reward", choices=("contact", "baseline"), default="contact",
                    help="contact: paper Eq. 6 (default); baseline: paper Eq. 7")
     p.add_argument("--object", default="block", help="training object: a built-in name or an object .xml")
@@ -146,6 +146,9 @@ def parser() -> argparse.ArgumentParser:
                         "(paper: none, 0; fast preset: 30). Leaves the optimal policy unchanged")
     t.add_argument("--success-bonus", type=float,
                    help="reward on the step that reaches the target (paper: none, 0; fast preset: see README)")
+    t.add_argument("--randomize-target", action="store_true", default=None,
+                   help="a new target per episode over the table region of TaskConfig.target_*_range_m; "
+                        "the observation then ends with the target [tx, ty] (9 values)")
     t.add_argument("--impl", choices=("auto", "jax", "warp"), default="auto",
                    help="MJX physics backend (auto: warp if installed, else jax)")
     p.add_argument("--devices", type=_positive_int, help="local devices to use (default: all)")
@@ -191,7 +194,8 @@ def build_config(args):
         success_bonus=pick(args.success_bonus, "success_bonus", task_d.success_bonus),
         progress_shaping_per_m=pick(args.progress_shaping, "progress_shaping_per_m", task_d.progress_shaping_per_m),
         shaping_discount=sac.discount,
-        max_steps=pick(args.max_steps, "max_steps", task_d.max_steps))
+        max_steps=pick(args.max_steps, "max_steps", task_d.max_steps),
+        randomize_target=pick(args.randomize_target, "randomize_target", task_d.randomize_target))
     env = EnvConfig(object_name=args.object, impl=args.impl, task=task)
     return TrainConfig(
         env=env, sac=sac,

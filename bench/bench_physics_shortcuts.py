@@ -33,7 +33,8 @@ def run(variant: Variant, obj: str, policy_names: Sequence[str], episodes: int,
     (``impl`` jax or warp), through eval.py's MJX runner."""
     from pushjax.config import EnvConfig  # noqa: PLC0415
     from pushjax.evaluation.runner import MjxRunner, mujoco_keys, run_mujoco_episode  # noqa: PLC0415
-    from pushjax.mjx_env import PushEnv, TaskModel  # noqa: PLC0415
+    from pushjax.mjx_env import PushEnv  # noqa: PLC0415
+    from pushjax.task_model import TaskModel  # noqa: PLC0415
     from pushjax.mujoco_env import MujocoPushEnv  # noqa: PLC0415
     from pushjax.policy import load_policy  # noqa: PLC0415
     from pushjax.scene import build_scene  # noqa: PLC0415

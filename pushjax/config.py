@@ -267,7 +267,3 @@ def _build(cls, data: dict):
 def train_config_from_dict(data: dict) -> TrainConfig:
     """Inverse of ``to_dict`` for a TrainConfig (checkpoints store it this way)."""
     return _build(TrainConfig, data)
-
-
-def env_config_from_dict(data: dict) -> EnvConfig:
-    return _build(EnvConfig, data)

@@ -25,17 +25,14 @@ import importlib.util
 
 import jax
 import jax.numpy as jnp
-import mujoco
 import numpy as np
 from brax.envs.base import Env, State
 from mujoco import mjx
 
-from pushjax import contact, franka, randomization, servo, task
+from pushjax import contact, randomization, servo, task
 from pushjax.config import ConfigError, EnvConfig
-from pushjax.ik import PandaKinematics
-from pushjax.scene import Scene, build_scene, object_nominal_friction, object_rest_height
-
-READY_Q = np.array(franka.READY_Q)
+from pushjax.scene import Scene
+from pushjax.task_model import TaskModel, end_of_step
 WARP_NACONMAX = 24   # contact slots per world (box-plane 4 + pusher-object up to 8, margin)
 WARP_NJMAX = 128     # constraint rows per world
 # Warp's contact buffer is one pool shared by every world of a vmapped batch, so it is sized
@@ -48,12 +45,20 @@ def warp_available() -> bool:
     return importlib.util.find_spec("warp") is not None
 
 
-def _warp_sees_the_gpu() -> bool:
-    """On a JAX GPU backend, whether Warp finds a CUDA device too (else it would run on the CPU)."""
+def quiet_warp():
+    """Import Warp with its per-module kernel-load log off (warnings stay); returns the module.
+    Warp >= 1.10 reads ``config.log_level`` (older releases ``config.quiet``)."""
     import warp as wp  # noqa: PLC0415
 
     wp.config.quiet = True
-    return wp.get_cuda_device_count() > 0
+    if hasattr(wp, "LOG_WARNING"):
+        wp.config.log_level = wp.LOG_WARNING
+    return wp
+
+
+def _warp_sees_the_gpu() -> bool:
+    """On a JAX GPU backend, whether Warp finds a CUDA device too (else it would run on the CPU)."""
+    return quiet_warp().get_cuda_device_count() > 0
 
 
 def resolve_impl(impl: str) -> str:
@@ -100,73 +105,6 @@ def metric_names(cfg: EnvConfig) -> tuple[str, ...]:
         "theta", "d3", "contact", "d1", "d2", "final_d2", "success", "failure", "nonfinite")
 
 
-class TaskModel:
-    """What both simulators share: scene, kinematics, home posture, nominal physics."""
-
-    def __init__(self, cfg: EnvConfig, scene: Scene | None = None):
-        self.cfg = cfg
-        self.task_cfg = cfg.task.validate()
-        self.scene = scene or build_scene(cfg.object_xml or cfg.object_name)
-        m = self.scene.model
-        self.ids = self.scene.ids
-        self.kin = PandaKinematics.from_model(m)
-        self.substeps = max(1, int(round(self.task_cfg.control_dt / m.opt.timestep)))
-        self.substep_dt = float(m.opt.timestep)
-        # Velocity feed-forward of the position servos, s: ctrl = q_ref + (kv / kp) v_ref makes
-        # the actuator force kp (q_ref - q) + kv (v_ref - qdot), a PD tracking controller.
-        arm = self.ids.arm_ctrl
-        self.servo_lead_s = np.asarray(-m.actuator_biasprm[arm, 2] / m.actuator_gainprm[arm, 0])
-        self.rest_height = object_rest_height(m, self.ids)
-        self.nominal_friction = object_nominal_friction(m, self.ids)
-        h = self.task_cfg.pusher_height_m
-        start = jnp.array([*self.task_cfg.pusher_start_xy_m, h])
-        self.q_home = np.asarray(self.kin.solve(jnp.asarray(READY_Q), start, self.task_cfg.neutral_yaw_rad,
-                                                jnp.asarray(READY_Q), iterations=60))
-
-    def episode(self, key) -> randomization.EpisodeParams:
-        return randomization.draw_episode(key, self.cfg.randomization, self.task_cfg,
-                                          self.ids.nominal_mass, self.nominal_friction)
-
-    def start_q(self, pusher_xy):
-        """Joint configuration with the pusher at ``pusher_xy`` (IK from the home posture)."""
-        p = jnp.concatenate([pusher_xy, jnp.array([self.task_cfg.pusher_height_m])])
-        return self.kin.solve(jnp.asarray(self.q_home), p, self.task_cfg.neutral_yaw_rad,
-                              jnp.asarray(self.q_home), iterations=8)
-
-    def joint_targets(self, q_now, ee_target):
-        """IK joint targets (7,) for an end-effector target ``(x, y, theta)``."""
-        t = self.task_cfg
-        p = jnp.stack([ee_target[0], ee_target[1], jnp.asarray(t.pusher_height_m, ee_target.dtype)])
-        return self.kin.solve(q_now, p, ee_target[2] + t.neutral_yaw_rad, jnp.asarray(self.q_home),
-                              iterations=t.ik_iterations, damping=t.ik_damping, posture_gain=t.ik_posture_gain)
-
-    def servo_substep(self, ref: servo.ServoReference, q_cmd, xp) -> tuple[servo.ServoReference, object]:
-        """One physics substep of the arm's motion generator toward the IK targets ``q_cmd``
-        (``task.servo_profile``; see ``pushjax.servo``): the new reference and the arm
-        actuators' controls (7,) for this substep. With ``velocity_acceleration`` the controls
-        carry velocity feed-forward (a smooth reference velocity); otherwise the position
-        alone (a velocity that jumps to its limit would kick the arm)."""
-        profile = self.task_cfg.servo_profile
-        if profile == "step":
-            return servo.ServoReference(q_cmd, xp.zeros_like(q_cmd)), q_cmd
-        if profile == "velocity":
-            ref = servo.advance(ref, q_cmd, self.substep_dt, servo.FRANKA_MAX_JOINT_VEL, None, xp)
-            return ref, ref.position
-        ref = servo.advance(ref, q_cmd, self.substep_dt, servo.FRANKA_MAX_JOINT_VEL, servo.FRANKA_MAX_JOINT_ACC, xp)
-        return ref, ref.position + self.servo_lead_s * ref.velocity
-
-    def initial_qpos(self, params: randomization.EpisodeParams, q_arm, xp):
-        qpos = xp.asarray(self.scene.model.qpos0).copy() if xp is np else jnp.asarray(self.scene.model.qpos0)
-        a = self.ids.object_qpos_adr
-        obj = xp.concatenate([params.object_xy, xp.asarray([self.rest_height]),
-                              randomization.yaw_quat(params.object_yaw, xp)])
-        if xp is np:
-            qpos[self.ids.arm_qpos_adr] = q_arm
-            qpos[a:a + 7] = obj
-            return qpos
-        return qpos.at[self.ids.arm_qpos_adr].set(q_arm).at[a:a + 7].set(obj)
-
-
 class PushEnv(Env):
     """Brax environment for the pushing task on MJX. See the module docstring."""
 
@@ -176,8 +114,7 @@ class PushEnv(Env):
         self.core = TaskModel(cfg, scene)
         self.impl = resolve_impl(cfg.impl)
         if self.impl == "warp":
-            import warp as wp  # noqa: F401  (quiet the kernel-load log)
-            wp.config.quiet = True
+            quiet_warp()
         m = self.core.scene.model
         self._mj_model = m
         self.mx = mjx.put_model(m, impl=self.impl)
@@ -267,21 +204,19 @@ class PushEnv(Env):
         res = task.evaluate_step(view, prev, self.cfg.task, jnp)
         obs = task.observe(view, self.cfg.task, jnp)
 
-        finite = jnp.all(jnp.isfinite(d.qpos)) & jnp.all(jnp.isfinite(d.qvel)) & jnp.all(jnp.isfinite(obs))
+        end = end_of_step(res, obs, d.qpos, d.qvel, jnp)
+        finite = ~end.nonfinite
         zero = jnp.zeros(())
-        reward = jnp.where(finite, res.reward, zero)
-        obs = jnp.where(finite, obs, jnp.zeros_like(obs))
-        done = (res.outcome.success | res.outcome.failure | ~finite).astype(jnp.float32)
+        obs, reward = end.obs, end.reward
+        done = end.terminal.astype(jnp.float32)
         g = res.geometry
         # The episode's last step (done, or truncation next): summed over an episode by
         # Brax's evaluator, final_d2 is the final object-target distance.
         last = (done > 0) | (info.get("steps", zero) + 1 >= self.cfg.task.max_steps)
         metrics = {f"reward/{k}": jnp.where(finite, v, zero) for k, v in res.terms.items()}
         metrics.update(theta=g.theta, d3=g.d3, contact=g.in_contact.astype(jnp.float32), d1=obs[0], d2=obs[1],
-                       final_d2=jnp.where(last, obs[1], zero),
-                       success=(res.outcome.success & finite).astype(jnp.float32),
-                       failure=(res.outcome.failure & finite).astype(jnp.float32),
-                       nonfinite=(~finite).astype(jnp.float32))
+                       final_d2=jnp.where(last, obs[1], zero), success=end.success.astype(jnp.float32),
+                       failure=end.failure.astype(jnp.float32), nonfinite=end.nonfinite.astype(jnp.float32))
         metrics = {k: jnp.where(finite, v, zero) if k != "nonfinite" else v for k, v in metrics.items()}
         metrics = {**state.metrics, **metrics}  # keep keys wrappers added (e.g. Brax's eval 'reward')
         info = {**info, "servo_pos": ref.position, "servo_vel": ref.velocity}

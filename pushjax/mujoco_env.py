@@ -1,8 +1,8 @@
 """The same pushing task on C MuJoCo (``mujoco.MjData``), for CPU evaluation and as the
 real-robot stand-in.
 
-It shares everything with the MJX environment through ``pushjax.mjx_env.TaskModel`` and
-``pushjax.task``: the scene, the per-episode draws (``randomization.draw_episode`` with the
+It shares everything with the MJX environment through ``pushjax.task_model`` (``TaskModel``
+and the end-of-step function ``end_of_step``) and ``pushjax.task``: the scene, the per-episode draws (``randomization.draw_episode`` with the
 same key gives the same episode), the JAX IK (jitted once, called per control step), the
 observation and the reward terms (numpy versions of the same functions).
 """
@@ -18,7 +18,7 @@ import numpy as np
 
 from pushjax import contact, randomization, servo, task
 from pushjax.config import EnvConfig
-from pushjax.mjx_env import TaskModel
+from pushjax.task_model import TaskModel, end_of_step
 
 
 class StepInfo(NamedTuple):
@@ -61,12 +61,6 @@ class MujocoPushEnv:
         for name, value in f._asdict().items():
             getattr(self.model, name)[:] = value
 
-    def refresh(self) -> np.ndarray:
-        """Recompute derived quantities after editing ``data`` by hand; returns the observation.
-        (``step`` reuses the view cached by the previous ``reset``/``step``.)"""
-        mujoco.mj_forward(self.model, self.data)
-        self._last_view = self.view()
-        return task.observe(self._last_view, self.cfg.task, np)
 
     def view(self, reading: contact.ContactReading | None = None) -> task.TaskView:
         """The task's view of the current state; ``reading`` defaults to the last substep's."""
@@ -106,13 +100,12 @@ class MujocoPushEnv:
         view = self._last_view = self.view(contact.step_mean(acc, np))
         res = task.evaluate_step(view, prev, self.cfg.task, np)
         obs = task.observe(view, self.cfg.task, np)
-        finite = bool(np.all(np.isfinite(self.data.qpos)) and np.all(np.isfinite(obs)))
-        done = bool(res.outcome.success or res.outcome.failure or not finite
-                    or self.steps >= self.cfg.task.max_steps)
+        end = end_of_step(res, obs, self.data.qpos, self.data.qvel, np)
+        done = bool(end.terminal) or self.steps >= self.cfg.task.max_steps
         g = res.geometry
-        info = StepInfo(reward=float(res.reward) if finite else 0.0,
-                        terms={k: float(v) for k, v in res.terms.items()},
+        info = StepInfo(reward=float(end.reward), terms={k: float(v) for k, v in res.terms.items()},
                         theta=float(g.theta), d3=float(g.d3), contact=bool(g.in_contact),
-                        d2=float(res.outcome.d2), success=bool(res.outcome.success) and finite,
-                        failure=bool(res.outcome.failure), nonfinite=not finite)
+                        d2=float(res.outcome.d2), success=bool(end.success), failure=bool(end.failure),
+                        nonfinite=bool(end.nonfinite))
+        obs = end.obs
         return obs, done, info

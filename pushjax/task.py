@@ -10,7 +10,8 @@ yaw U(-0.15, 0.15) rad; optionally the target.
 **Success**: object CoM within 2 cm (xy) of the target -> termination.
 **Failure**: object CoM leaves the object workspace box -> termination with
 ``failure_penalty``. **Truncation**: ``max_steps`` control steps (Brax's EpisodeWrapper
-marks it in ``info['truncation']`` so SAC bootstraps through it).
+marks it in ``info['truncation']``; pushjax's learner bootstraps through it from the episode's
+true last observation, Brax's ``sac.train`` drops those transitions from its critic loss).
 
 Everything here is a pure function of a small ``TaskView`` of the state and works with
 ``numpy`` (C MuJoCo evaluation, the real robot) and ``jax.numpy`` (MJX training under jit):
@@ -53,10 +54,6 @@ def yaw_from_xmat(xmat, xp):
     """Yaw about world z of a frame pointing down (z axis = -world z): atan2 of its x axis."""
     return xp.arctan2(xmat[1, 0], xmat[0, 0])
 
-
-def wrap_angle(a, xp):
-    """Wrap to (-pi, pi]."""
-    return xp.arctan2(xp.sin(a), xp.cos(a))
 
 
 # --- Observation (Eq. 4) -----------------------------------------------------------------

@@ -8,7 +8,8 @@ import pytest
 
 from pushjax import arm_tracking
 from pushjax.config import EnvConfig
-from pushjax.mjx_env import PushEnv, TaskModel
+from pushjax.mjx_env import PushEnv
+from pushjax.task_model import TaskModel
 from pushjax.mujoco_env import MujocoPushEnv
 from pushjax.scene import build_scene
 

@@ -41,3 +41,9 @@ def test_train_reports_a_missing_warp_in_one_line(monkeypatch, capsys, tmp_path)
     err = capsys.readouterr().err
     assert rc == 2 and "needs warp-lang" in err and "Traceback" not in err
     assert not (tmp_path / "r").exists()  # no run directory left holding only config.json
+
+
+def test_warp_kernel_load_log_is_off_after_quiet_warp():
+    pytest.importorskip("warp")
+    wp = mjx_env.quiet_warp()
+    assert not hasattr(wp, "LOG_WARNING") or wp.config.log_level >= wp.LOG_WARNING

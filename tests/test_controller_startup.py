@@ -6,7 +6,6 @@ within TRAVEL_TOL_RAD of the simulation IK's (``pushjax.ik``) regularized soluti
 Reachability: no target reachable from the ready pose is reported unreachable after large
 jumps; unreachable targets still raise a one-line ControllerError.
 """
-import math
 
 import jax
 import jax.numpy as jnp

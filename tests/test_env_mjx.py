@@ -1,6 +1,5 @@
 """The MJX environment: per-episode randomization, MJX vs C MuJoCo parity, truncation,
 non-finite recovery. Uses the CPU MJX backend (warp where installed)."""
-import dataclasses
 
 import jax
 import jax.numpy as jnp

@@ -10,7 +10,7 @@ from pushjax.real.robot import FrankaRobot, Robot, RobotError, SimFranka
 @pytest.fixture(scope="module")
 def core():
     from pushjax.config import EnvConfig
-    from pushjax.mjx_env import TaskModel
+    from pushjax.task_model import TaskModel
     return TaskModel(EnvConfig())   # shared: building one solves the home IK (seconds)
 
 

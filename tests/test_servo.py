@@ -62,7 +62,7 @@ def test_servo_damping_is_integrable_at_every_workspace_posture():
     across its unclamped band in one step (the cause of the old chatter, which needs > 2)."""
     import jax
     from pushjax.config import EnvConfig
-    from pushjax.mjx_env import READY_Q, TaskModel
+    from pushjax.task_model import READY_Q, TaskModel
 
     core = TaskModel(EnvConfig())
     m, ids, t = core.scene.model, core.ids, core.task_cfg

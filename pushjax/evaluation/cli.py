@@ -8,9 +8,7 @@ written last, atomically (temporary file + rename), only when everything succeed
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import datetime
-import json
 import os
 import pathlib
 import sys
@@ -389,7 +387,7 @@ def print_report(methods: list[Method], summaries: dict, episodes: int, physics:
         print("-" * len(head))
         for o in objs:
             print(f"{o:<12}" + "".join(f" {summaries[n][o]['success_rate']:>{w}.2f}" for n in names))
-        print(f"\nMean steps to success")
+        print("\nMean steps to success")
         print(head)
         print("-" * len(head))
         for o in objs:

@@ -26,7 +26,7 @@ import hashlib
 import os
 import pathlib
 from dataclasses import dataclass, field
-from typing import Callable, Sequence
+from typing import Callable
 
 import numpy as np
 
@@ -268,13 +268,10 @@ class MjxRunner:
 
 def _quiet_warp() -> None:
     """Keep Warp's init banner and per-kernel load timings off stdout (the report is there)."""
-    try:
-        import warp as wp
-    except ImportError:
-        return
-    wp.config.quiet = True
-    if hasattr(wp, "LOG_WARNING") and hasattr(wp.config, "log_level"):
-        wp.config.log_level = wp.LOG_WARNING
+    from pushjax.mjx_env import quiet_warp, warp_available  # noqa: PLC0415
+
+    if warp_available():
+        quiet_warp()
 
 
 def summarize(run: ObjectRun) -> dict:
@@ -304,7 +301,3 @@ def summarize(run: ObjectRun) -> dict:
 
 def steps_to_success(run: ObjectRun) -> list[int]:
     return [e.steps for e in run.episodes if e.success]
-
-
-def object_names(runs: Sequence[ObjectRun]) -> list[str]:
-    return [r.object_name for r in runs]

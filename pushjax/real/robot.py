@@ -25,7 +25,7 @@ import numpy as np
 
 from pushjax import randomization, servo
 from pushjax.config import EnvConfig
-from pushjax.mjx_env import TaskModel
+from pushjax.task_model import TaskModel
 from pushjax.scene import Scene
 
 
@@ -189,10 +189,6 @@ class SimFranka:
     def object_yaw(self) -> float:
         R = self.data.xmat[self.ids.object_body].reshape(3, 3)
         return float(np.arctan2(R[1, 0], R[0, 0]))
-
-    def joint_velocities(self) -> np.ndarray:
-        return self.data.qvel[self.ids.arm_dof_adr].copy()
-
 
 class FrankaRobot:
     """A real Franka Panda through ``franky`` (joint position targets, asynchronous motions).

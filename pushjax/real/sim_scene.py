@@ -40,9 +40,8 @@ IMAGE_H, IMAGE_W = 480, 640
 # OpenCV optical frame (x right, y down, z forward) in the MuJoCo camera frame
 # (x right, y up, looking along -z).
 R_MJCAM_CV = np.diag([1.0, -1.0, -1.0])
-# Tag frame in the frame of the textured box's +z face, found once by rendering (MuJoCo
-# maps a 2-D texture on a box face with the image's rows along the face's -y axis).
-R_FACE_TAG = np.eye(3)
+# The tag frame is the textured box's +z face frame (found once by rendering: MuJoCo maps a
+# 2-D texture on a box face with the image's rows along the face's -y axis).
 
 
 @dataclass(frozen=True)
@@ -181,7 +180,7 @@ def build_tagged_scene(object_name: str = "block", camera: CameraSpec = CameraSp
     allpts = np.concatenate(pts)
     tags = {}
     R_top = np.eye(3)
-    tag_geom(obj, OBJECT_TAG_GEOM, total, [com[0], com[1], top + TAG_THICKNESS_M / 2], _quat(R_top @ R_FACE_TAG.T),
+    tag_geom(obj, OBJECT_TAG_GEOM, total, [com[0], com[1], top + TAG_THICKNESS_M / 2], _quat(R_top),
              tex=f"tag{object_tag_id}")
     tags[object_tag_id] = make_T(R_top, [0.0, 0.0, top + TAG_THICKNESS_M - com[2]])
     if side_tags:
@@ -196,7 +195,7 @@ def build_tagged_scene(object_name: str = "block", camera: CameraSpec = CameraSp
             R_t = np.column_stack([np.cross(ez, n), ez, n])
             p = com + n * (reach + TAG_THICKNESS_M / 2)
             p[2] = mid
-            tag_geom(obj, f"{OBJECT_TAG_GEOM}_{tid}", side_total, p, _quat(R_t @ R_FACE_TAG.T), tex=f"tag{tid}")
+            tag_geom(obj, f"{OBJECT_TAG_GEOM}_{tid}", side_total, p, _quat(R_t), tex=f"tag{tid}")
             tags[tid] = make_T(R_t, p + n * TAG_THICKNESS_M / 2 - com)
         side_size = side_total * frac
     else:
@@ -208,7 +207,7 @@ def build_tagged_scene(object_name: str = "block", camera: CameraSpec = CameraSp
     # tag z (out of the face) = hand +x, tag y (up on the print) = hand -z (away from the fingers), x = hand -y
     R_face_np = np.column_stack([[0.0, -1.0, 0.0], [0.0, 0.0, -1.0], [1.0, 0.0, 0.0]])
     face_pos = np.array([0.03 + TAG_THICKNESS_M / 2, 0.0, 0.03])
-    tag_geom(hand, HAND_TAG_GEOM, hand_total, face_pos, _quat(R_face_np @ R_FACE_TAG.T), tex=f"tag{hand_tag_id}")
+    tag_geom(hand, HAND_TAG_GEOM, hand_total, face_pos, _quat(R_face_np), tex=f"tag{hand_tag_id}")
 
     cam_q = look_at_quat(camera.pos, camera.look_at)
     spec.worldbody.add_camera(name=CAMERA_NAME, pos=list(camera.pos), quat=list(cam_q), fovy=camera.fovy_deg)

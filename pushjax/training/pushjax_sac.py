@@ -85,6 +85,8 @@ def run(cfg: TrainConfig, devices: int, steps: int, epochs: int, resume, sink, *
     plan = learner.plan
     key = jax.random.PRNGKey(cfg.seed)
     k_init, k_env, k_eval = jax.random.split(key, 3)
+    # Several hosts (jax.distributed): identical learner state everywhere, own episodes per host.
+    k_env, k_eval = (jax.random.fold_in(k, jax.process_index()) for k in (k_env, k_eval))
     state = learner.init(k_init)
     buffer_r = lrn.replicate(learner.init_buffer(), devices)
     if resume is not None:

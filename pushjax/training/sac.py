@@ -86,7 +86,7 @@ class EpochSink:
             rec["peak_device_mem_gb"] = round(stats["peak_bytes_in_use"] / 2**30, 3)
         self.records.append(rec)
         self.logger.log(rec)
-        if policy is not None:
+        if policy is not None and jax.process_index() == 0:  # one writer when several hosts train
             meta = {"success_rate": rec["success_rate"], "devices": self.devices}
             ckpt.save(self.run_dir / "last", self.cfg, policy, env_steps=step, epoch=self.epoch,
                       learner_state=learner_state, replay_buffer=replay_buffer, extra=meta)

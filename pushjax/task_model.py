@@ -1,0 +1,110 @@
+"""What every backend of the task shares: ``TaskModel`` (scene, kinematics, home posture,
+nominal physics, servo and IK steps) and ``end_of_step`` (the finite check, masking and
+termination flags at the end of a control step).
+
+The MJX training env (``pushjax.mjx_env``), the C MuJoCo env (``pushjax.mujoco_env``) and the
+simulated robot (``pushjax.real.robot``) build on it. It imports JAX (the IK is JAX code) but
+neither Brax nor MJX, so the robot path does not pull them in.
+"""
+from __future__ import annotations
+
+from typing import Any, NamedTuple
+
+import jax.numpy as jnp
+import numpy as np
+
+from pushjax import franka, randomization, servo, task
+from pushjax.config import EnvConfig
+from pushjax.ik import PandaKinematics
+from pushjax.scene import Scene, build_scene, object_nominal_friction, object_rest_height
+
+READY_Q = np.array(franka.READY_Q)
+
+
+class StepEnd(NamedTuple):
+    """A control step's end, the same on every backend (arrays of ``xp``)."""
+
+    obs: Any          # the observation; zeros where the physics is not finite
+    reward: Any       # the step's reward; 0 where the physics is not finite
+    success: Any      # bool: reached the target (finite physics only)
+    failure: Any      # bool: the object left the workspace (finite physics only)
+    nonfinite: Any    # bool: NaN/inf in qpos, qvel or the observation
+    terminal: Any     # bool: success, failure or non-finite (the time limit is not terminal)
+
+
+def end_of_step(res: task.StepResult, obs, qpos, qvel, xp) -> StepEnd:
+    """Finite check (positions, velocities, observation), masking and termination flags of a
+    step whose task result is ``res`` and observation ``obs``."""
+    finite = xp.all(xp.isfinite(qpos)) & xp.all(xp.isfinite(qvel)) & xp.all(xp.isfinite(obs))
+    zero = xp.zeros((), dtype=xp.asarray(res.reward).dtype)
+    success = res.outcome.success & finite
+    failure = res.outcome.failure & finite
+    return StepEnd(obs=xp.where(finite, obs, xp.zeros_like(obs)), reward=xp.where(finite, res.reward, zero),
+                   success=success, failure=failure, nonfinite=~finite, terminal=success | failure | ~finite)
+
+
+class TaskModel:
+    """What both simulators share: scene, kinematics, home posture, nominal physics."""
+
+    def __init__(self, cfg: EnvConfig, scene: Scene | None = None):
+        self.cfg = cfg
+        self.task_cfg = cfg.task.validate()
+        self.scene = scene or build_scene(cfg.object_xml or cfg.object_name)
+        m = self.scene.model
+        self.ids = self.scene.ids
+        self.kin = PandaKinematics.from_model(m)
+        self.substeps = max(1, int(round(self.task_cfg.control_dt / m.opt.timestep)))
+        self.substep_dt = float(m.opt.timestep)
+        # Velocity feed-forward of the position servos, s: ctrl = q_ref + (kv / kp) v_ref makes
+        # the actuator force kp (q_ref - q) + kv (v_ref - qdot), a PD tracking controller.
+        arm = self.ids.arm_ctrl
+        self.servo_lead_s = np.asarray(-m.actuator_biasprm[arm, 2] / m.actuator_gainprm[arm, 0])
+        self.rest_height = object_rest_height(m, self.ids)
+        self.nominal_friction = object_nominal_friction(m, self.ids)
+        h = self.task_cfg.pusher_height_m
+        start = jnp.array([*self.task_cfg.pusher_start_xy_m, h])
+        self.q_home = np.asarray(self.kin.solve(jnp.asarray(READY_Q), start, self.task_cfg.neutral_yaw_rad,
+                                                jnp.asarray(READY_Q), iterations=60))
+
+    def episode(self, key) -> randomization.EpisodeParams:
+        return randomization.draw_episode(key, self.cfg.randomization, self.task_cfg,
+                                          self.ids.nominal_mass, self.nominal_friction)
+
+    def start_q(self, pusher_xy):
+        """Joint configuration with the pusher at ``pusher_xy`` (IK from the home posture)."""
+        p = jnp.concatenate([pusher_xy, jnp.array([self.task_cfg.pusher_height_m])])
+        return self.kin.solve(jnp.asarray(self.q_home), p, self.task_cfg.neutral_yaw_rad,
+                              jnp.asarray(self.q_home), iterations=8)
+
+    def joint_targets(self, q_now, ee_target):
+        """IK joint targets (7,) for an end-effector target ``(x, y, theta)``."""
+        t = self.task_cfg
+        p = jnp.stack([ee_target[0], ee_target[1], jnp.asarray(t.pusher_height_m, ee_target.dtype)])
+        return self.kin.solve(q_now, p, ee_target[2] + t.neutral_yaw_rad, jnp.asarray(self.q_home),
+                              iterations=t.ik_iterations, damping=t.ik_damping, posture_gain=t.ik_posture_gain)
+
+    def servo_substep(self, ref: servo.ServoReference, q_cmd, xp) -> tuple[servo.ServoReference, object]:
+        """One physics substep of the arm's motion generator toward the IK targets ``q_cmd``
+        (``task.servo_profile``; see ``pushjax.servo``): the new reference and the arm
+        actuators' controls (7,) for this substep. With ``velocity_acceleration`` the controls
+        carry velocity feed-forward (a smooth reference velocity); otherwise the position
+        alone (a velocity that jumps to its limit would kick the arm)."""
+        profile = self.task_cfg.servo_profile
+        if profile == "step":
+            return servo.ServoReference(q_cmd, xp.zeros_like(q_cmd)), q_cmd
+        if profile == "velocity":
+            ref = servo.advance(ref, q_cmd, self.substep_dt, servo.FRANKA_MAX_JOINT_VEL, None, xp)
+            return ref, ref.position
+        ref = servo.advance(ref, q_cmd, self.substep_dt, servo.FRANKA_MAX_JOINT_VEL, servo.FRANKA_MAX_JOINT_ACC, xp)
+        return ref, ref.position + self.servo_lead_s * ref.velocity
+
+    def initial_qpos(self, params: randomization.EpisodeParams, q_arm, xp):
+        qpos = xp.asarray(self.scene.model.qpos0).copy() if xp is np else jnp.asarray(self.scene.model.qpos0)
+        a = self.ids.object_qpos_adr
+        obj = xp.concatenate([params.object_xy, xp.asarray([self.rest_height]),
+                              randomization.yaw_quat(params.object_yaw, xp)])
+        if xp is np:
+            qpos[self.ids.arm_qpos_adr] = q_arm
+            qpos[a:a + 7] = obj
+            return qpos
+        return qpos.at[self.ids.arm_qpos_adr].set(q_arm).at[a:a + 7].set(obj)

@@ -1,0 +1,43 @@
+"""The shared task layer: the end-of-step function both envs call, and a robot path without
+Brax or MJX."""
+import subprocess
+import sys
+
+import numpy as np
+
+from pushjax import contact, task
+from pushjax.config import TaskConfig
+from pushjax.task_model import end_of_step
+
+
+def _result(success=False, failure=False):
+    z2 = np.zeros(2)
+    view = task.TaskView(np.array([0.5, 0.1]), np.zeros(()), np.array([0.5, 0.3]), np.array([0.5, -0.1]),
+                         contact.no_contact(np))
+    res = task.evaluate_step(view, view, TaskConfig(), np)
+    out = res.outcome._replace(success=np.asarray(success), failure=np.asarray(failure))
+    return res._replace(outcome=out), z2
+
+
+def test_nonfinite_velocity_alone_ends_the_step_with_zero_reward_and_observation():
+    res, _ = _result(failure=True)
+    obs = np.ones(7)
+    end = end_of_step(res, obs, np.zeros(16), np.array([0.0, np.nan]), np)
+    assert bool(end.nonfinite) and bool(end.terminal)
+    assert float(end.reward) == 0.0 and np.all(end.obs == 0)
+    assert not bool(end.failure)  # a failure is only counted on finite physics
+
+
+def test_finite_step_passes_reward_and_flags_through():
+    res, _ = _result(success=True)
+    end = end_of_step(res, np.ones(7), np.zeros(16), np.zeros(15), np)
+    assert bool(end.success) and bool(end.terminal) and not bool(end.nonfinite)
+    assert float(end.reward) == float(res.reward) and np.all(end.obs == 1)
+
+
+def test_the_robot_path_imports_neither_brax_nor_mjx():
+    code = ("import sys, pushjax.real.robot, pushjax.real.controller, pushjax.mujoco_env; "
+            "print([m for m in sys.modules if m.startswith(('brax', 'mujoco.mjx'))])")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.strip() == "[]"
