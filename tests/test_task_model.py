@@ -41,3 +41,20 @@ def test_the_robot_path_imports_neither_brax_nor_mjx():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr[-2000:]
     assert out.stdout.strip() == "[]"
+
+
+def test_the_robot_cli_picks_osmesa_on_a_headless_machine():
+    import os
+
+    import pytest
+
+    from pushjax.evaluation.video import osmesa_available
+    if not osmesa_available() or not sys.platform.startswith("linux"):
+        pytest.skip("needs OSMesa on Linux")
+    env = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "PYOPENGL_PLATFORM", "DISPLAY",
+                                                              "WAYLAND_DISPLAY")}
+    code = ("import os\nfrom pushjax.real.__main__ import main\ntry:\n    main(['--help'])\n"
+            "except SystemExit:\n    pass\nprint('GL=' + str(os.environ.get('MUJOCO_GL')))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, env=env)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.strip().splitlines()[-1] == "GL=osmesa"

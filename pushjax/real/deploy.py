@@ -1,4 +1,4 @@
-"""Run a pushing policy on a robot: ``python -m pushjax.deploy {calibrate,run} ...``.
+"""Run a pushing policy on a robot: ``python -m pushjax.real {calibrate,run} ...``.
 
 The loop (paper Fig. 3), at 20 Hz on a fixed-rate clock:
 
@@ -622,7 +622,7 @@ def _task_and_policy(checkpoint: str):
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="python -m pushjax.deploy", description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(prog="python -m pushjax.real", description=__doc__.split("\n\n")[0])
     sub = p.add_subparsers(dest="command", required=True)
 
     def robot_args(sp):
@@ -734,7 +734,7 @@ def check_calibration_camera(path: str | os.PathLike, intr) -> bool:
         raise CliError(f"calibration file {path}: malformed {CALIBRATION_CAMERA_KEY} ({exc!r})") from None
     if not same:
         raise CliError(f"calibration file {path} was made with another camera ({_describe(rec)}), not the camera in "
-                       f"use ({_describe(cur)}): calibrate this camera with 'python -m pushjax.deploy calibrate'")
+                       f"use ({_describe(cur)}): calibrate this camera with 'python -m pushjax.real calibrate'")
     return True
 
 

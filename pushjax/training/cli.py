@@ -1,0 +1,433 @@
+"""Train the pushing policy with SAC on the MJX environment.
+
+  python train.py                               # the measured best recipe (preset fast)
+  python train.py --num-envs 64                 # the same with 64 environments
+  python train.py --preset paper                # the paper's settings (Eq. 6 alone, UTD 1, 3M steps)
+  python train.py --preset smoke                # a CPU run of a few minutes
+  python train.py --algo brax                   # Brax's own sac.train (the reference learner)
+  python train.py --reward baseline --seed 1
+  python train.py --resume runs/contact-s0      # continue a killed run
+  python train.py --resume runs/contact-s0 --total-steps 960000 --epochs 12   # extend a finished one
+  python train.py --preset fast --seed 3 --print-config   # show the configuration, train nothing
+
+Options default to the preset (fast unless --preset names another); where a preset is
+silent, to the paper's value (SAC: batch 100, lr 1e-3, buffer 1e6, discount 0.99, polyak
+0.995, alpha 0.2; 150 epochs x 20,000 steps; 50 evaluation episodes per epoch); the help
+below gives the paper's values. Options given on the command line override the preset. Options must be spelled out (--num-env is an error, not
+--num-envs). Ctrl-C stops a run at once (exit code 130) and says how to resume it.
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import os
+import pathlib
+import signal
+import socket
+import sys
+import threading
+import time
+from typing import Callable
+
+PROCESS_START = time.time()  # metrics' wall_s counts from here: imports, model load, compile, training
+
+DEFAULT_PRESET = "fast"
+PRESETS = {
+    # The paper (section 3.4, the SpinningUp SAC defaults): batch 100, lr 1e-3, buffer 1e6,
+    # discount 0.99, polyak 0.995, alpha 0.2 fixed, Eq. 6 unshaped, 3M steps, and SpinningUp's
+    # one gradient update per environment step (UTD 1): with 64 envs, 64 updates per vectorized step.
+    "paper": dict(grad_updates_per_step="num_envs"),
+    # GPU: the settings that learned on the CPU (256 envs x 32 updates per step, UTD 1/8, 128x128
+    # networks; BENCHMARKS.md), which on the GPU are bound by latency, not by the batch.
+    # success_bonus, progress shaping: Eq. 6 pays ~0 for leaning on the object, as much as for
+    # pushing it, so nothing but the rare success tells the learner to move it; see README.
+    # critic_layer_norm (since 2026-12-15, the arm that tracks): on the new arm seed 0 without it
+    # stayed at 0 % for 641k steps, with it reached 100 % at 322k (CPU, BENCHMARKS.md); on the
+    # old arm it reached >= 95 % sooner in 3 of 3 seeds and removed the collapse to 0.
+    "fast": dict(num_envs=256, total_steps=600_000, epochs=15, batch_size=256, grad_updates_per_step=32,
+                 learning_rate=1e-3, min_replay_size=4096, hidden_sizes=(128, 128), success_bonus=50.0,
+                 progress_shaping_per_m=30.0, critic_layer_norm=True),
+    # CPU: finishes in a few minutes on 2 cores (Warp backend); proves the pipeline, not the result.
+    "smoke": dict(num_envs=16, total_steps=4_000, epochs=2, eval_episodes=8, batch_size=64,
+                  grad_updates_per_step=1, min_replay_size=256, hidden_sizes=(64, 64)),
+}
+
+
+def _alpha(text: str):
+    if text == "auto":
+        return "auto"
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--alpha takes a number or 'auto', not {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError("--alpha must be >= 0")
+    return value
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(float(text))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, not {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
+    return value
+
+
+def _sizes(text: str) -> tuple[int, ...]:
+    try:
+        sizes = tuple(int(s) for s in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--hidden takes sizes like 256,256, not {text!r}") from None
+    if not sizes or min(sizes) < 1:
+        raise argparse.ArgumentTypeError("--hidden sizes must be >= 1")
+    return sizes
+
+
+EXIT_USAGE = 2
+EXIT_INTERRUPTED = 130  # 128 + SIGINT, what shells report for Ctrl-C
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line instead of usage + message
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see --help)\n")
+
+
+def parser() -> argparse.ArgumentParser:
+    # allow_abbrev=False: a misspelt option (--num-env) is an error, never another option.
+    p = _Parser(prog="train.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter,
+                allow_abbrev=False)
+    p.add_argument("--preset", choices=sorted(PRESETS), default=None,
+                   help="a bundle of settings: fast (the measured best recipe, default), paper (the paper's "
+                        "settings, UTD 1), smoke (CPU, minutes)")
+    p.add_argument("--reward", choices=("contact", "baseline"), default="contact",
+                   help="contact: paper Eq. 6 (default); baseline: paper Eq. 7")
+    p.add_argument("--object", default="block", help="training object: a built-in name or an object .xml")
+    p.add_argument("--num-envs", type=_positive_int, help="parallel environments (paper: 64)")
+    p.add_argument("--total-steps", type=_positive_int, help="environment steps in all (default 3,000,000)")
+    p.add_argument("--epochs", type=_positive_int, help="epochs; one evaluation after each (default 150)")
+    p.add_argument("--eval-episodes", type=_positive_int, help="evaluation episodes per epoch (default 50)")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--out", type=pathlib.Path, help="run directory (default runs/<reward>-s<seed>-<time>)")
+    p.add_argument("--resume", type=pathlib.Path, metavar="DIR",
+                   help="continue the run in DIR from its last checkpoint (learner state restored); "
+                        "only --total-steps / --epochs (to extend it) and --impl may change")
+    g = p.add_argument_group("SAC (defaults: the preset; in brackets: the paper)")
+    g.add_argument("--batch-size", type=_positive_int, help="minibatch size (paper 100)")
+    g.add_argument("--learning-rate", "--lr", type=float, help="Adam learning rate (paper 1e-3)")
+    g.add_argument("--buffer-size", type=_positive_int, help="replay buffer size (paper 1e6)")
+    g.add_argument("--discount", type=float, help="discount gamma (paper 0.99)")
+    g.add_argument("--tau", type=float, help="target-network rate; polyak = 1 - tau (paper 0.005)")
+    g.add_argument("--alpha", type=_alpha, default=None,
+                   help="entropy coefficient: a number (paper: 0.2, fixed) or 'auto' (learned, Brax's default)")
+    g.add_argument("--grad-updates-per-step", type=_positive_int, help="gradient updates per vectorized environment step (paper preset: = --num-envs, "
+                        "one update per environment step)")
+    g.add_argument("--hidden", type=_sizes, help="hidden layer sizes for actor and critics (256,256)")
+    g.add_argument("--min-replay", type=_positive_int, help="transitions collected before learning (1000)")
+    g.add_argument("--critic-layer-norm", action="store_true", default=None,
+                   help="LayerNorm in the critics' hidden layers (not in the paper; off)")
+    g.add_argument("--alpha-init", type=float, help="learned alpha's initial value (with --alpha auto; 1.0)")
+    g.add_argument("--target-entropy", type=float, help="learned alpha's entropy target (-0.5 x action size)")
+    g.add_argument("--weight-decay", type=float, help="AdamW decoupled weight decay (0: Adam)")
+    g.add_argument("--algo", choices=("pushjax", "brax"), default=None,
+                   help="pushjax: our learner, one compiled program (default); brax: Brax's sac.train, "
+                        "the reference, for comparison")
+    g.add_argument("--steps-per-call", type=_positive_int,
+                   help="vectorized env steps per call of the compiled program (pushjax learner; 20)")
+    g.add_argument("--save-replay-buffer", action="store_true", default=None,
+                   help="keep the replay buffer in RUN/last, so --resume continues with it (pushjax learner)")
+    t = p.add_argument_group("task choices (the paper is silent; see README)")
+    t.add_argument("--failure-penalty", type=float, help="reward when the object leaves the workspace (-200)")
+    t.add_argument("--max-steps", type=_positive_int, help="step limit per episode (100 = 5 s)")
+    t.add_argument("--progress-shaping", type=float, metavar="K",
+                   help="potential-based progress term K*(d2_prev - gamma*d2), reward per metre "
+                        "(paper: none, 0; fast preset: 30). Leaves the optimal policy unchanged")
+    t.add_argument("--success-bonus", type=float,
+                   help="reward on the step that reaches the target (paper: none, 0; fast preset: see README)")
+    t.add_argument("--randomize-target", action="store_true", default=None,
+                   help="a new target per episode over the table region of TaskConfig.target_*_range_m; "
+                        "the observation then ends with the target [tx, ty] (9 values)")
+    t.add_argument("--impl", choices=("auto", "jax", "warp"), default="auto",
+                   help="MJX physics backend (auto: warp if installed, else jax)")
+    p.add_argument("--devices", type=_positive_int, help="local devices to use (default: all)")
+    p.add_argument("--quiet", action="store_true", help="no per-epoch progress lines")
+    p.add_argument("--print-config", action="store_true",
+                   help="print the resolved configuration as JSON (the 'config' of RUN/config.json and of "
+                        "checkpoints) and exit without training")
+    p.add_argument("--no-compile-cache", action="store_true",
+                   help="on a GPU, do not keep compiled programs in ~/.cache/pushjax/xla (or "
+                        "$JAX_COMPILATION_CACHE_DIR); a second run with the same shapes then recompiles")
+    return p
+
+
+def build_config(args):
+    from pushjax.config import EnvConfig, SACConfig, TaskConfig, TrainConfig  # noqa: PLC0415
+
+    preset = PRESETS[args.preset or DEFAULT_PRESET]
+    pick = lambda cli, key, default: cli if cli is not None else preset.get(key, default)  # noqa: E731
+    sac_d, cfg_d, task_d = SACConfig(), TrainConfig(), TaskConfig()
+    alpha = {None: sac_d.alpha, "auto": None}.get(args.alpha, args.alpha)
+    num_envs = pick(args.num_envs, "num_envs", cfg_d.num_envs)
+    updates = pick(args.grad_updates_per_step, "grad_updates_per_step", sac_d.grad_updates_per_step)
+    if updates == "num_envs":  # UTD 1: one update per environment step
+        updates = num_envs
+    sac = SACConfig(
+        batch_size=pick(args.batch_size, "batch_size", sac_d.batch_size),
+        learning_rate=pick(args.learning_rate, "learning_rate", sac_d.learning_rate),
+        replay_buffer_size=pick(args.buffer_size, "replay_buffer_size", sac_d.replay_buffer_size),
+        discount=pick(args.discount, "discount", sac_d.discount),
+        tau=pick(args.tau, "tau", sac_d.tau),
+        alpha=alpha,
+        grad_updates_per_step=updates,
+        hidden_sizes=pick(args.hidden, "hidden_sizes", sac_d.hidden_sizes),
+        min_replay_size=pick(args.min_replay, "min_replay_size", sac_d.min_replay_size),
+        critic_layer_norm=pick(args.critic_layer_norm, "critic_layer_norm", sac_d.critic_layer_norm),
+        alpha_init=pick(args.alpha_init, "alpha_init", sac_d.alpha_init),
+        target_entropy=pick(args.target_entropy, "target_entropy", sac_d.target_entropy),
+        weight_decay=pick(args.weight_decay, "weight_decay", sac_d.weight_decay),
+    )
+    task = dataclasses.replace(
+        task_d, reward=args.reward,
+        failure_penalty=pick(args.failure_penalty, "failure_penalty", task_d.failure_penalty),
+        success_bonus=pick(args.success_bonus, "success_bonus", task_d.success_bonus),
+        progress_shaping_per_m=pick(args.progress_shaping, "progress_shaping_per_m", task_d.progress_shaping_per_m),
+        shaping_discount=sac.discount,
+        max_steps=pick(args.max_steps, "max_steps", task_d.max_steps),
+        randomize_target=pick(args.randomize_target, "randomize_target", task_d.randomize_target))
+    env = EnvConfig(object_name=args.object, impl=args.impl, task=task)
+    return TrainConfig(
+        env=env, sac=sac,
+        num_envs=num_envs,
+        total_steps=pick(args.total_steps, "total_steps", cfg_d.total_steps),
+        epochs=pick(args.epochs, "epochs", cfg_d.epochs),
+        eval_episodes=pick(args.eval_episodes, "eval_episodes", cfg_d.eval_episodes),
+        seed=args.seed, devices=args.devices,
+        algo=pick(args.algo, "algo", cfg_d.algo),
+        steps_per_call=pick(args.steps_per_call, "steps_per_call", cfg_d.steps_per_call),
+        save_replay_buffer=pick(args.save_replay_buffer, "save_replay_buffer", cfg_d.save_replay_buffer),
+    )
+
+
+def extend_for_resume(cfg, args):
+    """--resume keeps the run's configuration; only --total-steps and --epochs may change it
+    (to extend a finished run). Other options given with --resume are an error."""
+    import dataclasses as dc  # noqa: PLC0415
+
+    from pushjax.config import ConfigError  # noqa: PLC0415
+
+    fresh = parser().parse_args([])
+    allowed = {"resume", "total_steps", "epochs", "quiet", "no_compile_cache", "impl", "print_config"}
+    extra = [k for k, v in vars(args).items() if k not in allowed and v != getattr(fresh, k)]
+    if extra:
+        names = ", ".join("--" + k.replace("_", "-") for k in sorted(extra))
+        raise ConfigError(f"--resume continues a run with its own configuration; drop {names} "
+                          "(only --total-steps and --epochs may extend it)")
+    if args.impl != "auto":  # the physics backend may change with the machine
+        cfg = dc.replace(cfg, env=dc.replace(cfg.env, impl=args.impl))
+    return dc.replace(cfg, total_steps=args.total_steps or cfg.total_steps, epochs=args.epochs or cfg.epochs).validate()
+
+
+def enable_compile_cache(jax, *, disabled: bool) -> str | None:
+    """Keep XLA's compiled programs on disk, on GPU backends only (compiling the MJX step,
+    the SAC update and the evaluator takes about 2 min on the GPU; a repeat run with the same
+    shapes then loads them). Not on the CPU, where the Warp backend's FFI kernels live in the
+    programs. Returns the cache directory, or None."""
+    if disabled or jax.default_backend() != "gpu":
+        return None
+    path = os.environ.get("JAX_COMPILATION_CACHE_DIR") or str(pathlib.Path.home() / ".cache" / "pushjax" / "xla")
+    try:
+        pathlib.Path(path).mkdir(parents=True, exist_ok=True)
+    except OSError:
+        return None
+    jax.config.update("jax_compilation_cache_dir", path)
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 1.0)
+    return path
+
+
+def default_out(cfg) -> pathlib.Path:
+    """runs/<reward>-s<seed>-<local time>."""
+    return pathlib.Path("runs") / f"{cfg.env.task.reward}-s{cfg.seed}-{time.strftime('%Y%m%d-%H%M%S')}"
+
+
+def resumed_config(run_dir: pathlib.Path):
+    """The TrainConfig of the last checkpoint of a run directory (metadata only: no learner
+    state, no environment). Raises ConfigError with a one-line message."""
+    from pushjax.config import ConfigError, train_config_from_dict  # noqa: PLC0415
+    from pushjax.training import checkpoint as ckpt  # noqa: PLC0415
+
+    try:
+        meta = ckpt.read_meta(run_dir / "last")
+        return train_config_from_dict(meta["config"])
+    except ckpt.CheckpointError as exc:
+        raise ConfigError(str(exc)) from None
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"checkpoint {run_dir / 'last'}: its configuration does not parse ({exc})") from None
+
+
+def run_config(args):
+    """(validated TrainConfig, run directory) of this command line, building nothing.
+    Raises ConfigError (one line) for a bad configuration or a run directory in the way."""
+    from pushjax.config import ConfigError  # noqa: PLC0415
+
+    if args.resume is not None:
+        cfg = extend_for_resume(resumed_config(args.resume), args)
+        from pushjax.training.checkpoint import LEARNER  # noqa: PLC0415
+
+        learner = args.resume / "last" / LEARNER
+        if not args.print_config and not learner.is_file():
+            raise ConfigError(f"checkpoint {learner.parent}: learner-state file {learner.name} is missing "
+                              "(a policy-only checkpoint cannot be resumed)")
+        return cfg, args.resume
+    cfg = build_config(args).validate()
+    out = args.out or default_out(cfg)
+    if args.print_config:
+        return cfg, out
+    if (out / "last").exists():
+        raise ConfigError(f"{out} already holds a run; use --resume {out} or another --out")
+    if (out / "metrics.jsonl").exists():  # killed before its first checkpoint: nothing to resume
+        raise ConfigError(f"{out} holds the log of a run that stopped before its first checkpoint; "
+                          f"use another --out (or delete {out})")
+    return cfg, out
+
+
+def print_config(args) -> int:
+    """--print-config: the configuration as JSON on stdout, exactly the ``config`` that
+    RUN/config.json and every checkpoint.json hold (``pushjax.config.to_dict``); imports no
+    JAX unless --resume has to read a checkpoint."""
+    from pushjax.config import ConfigError, to_dict  # noqa: PLC0415
+
+    try:
+        cfg, _ = run_config(args)
+    except ConfigError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    print(json.dumps(to_dict(cfg), indent=2))
+    return 0
+
+
+def _remove_if_empty_run(out: pathlib.Path | None) -> None:
+    """A run directory this command created and that holds nothing but config.json (and an empty
+    TensorBoard log; the run
+    failed before training: bad object file, missing warp-lang) is removed again."""
+    if out is not None and out.is_dir() and {p.name for p in out.iterdir()} <= {"config.json", "tensorboard"}:
+        import shutil  # noqa: PLC0415
+
+        shutil.rmtree(out, ignore_errors=True)
+
+
+def interrupt_message(out: pathlib.Path | None) -> str:
+    """What to tell the user after Ctrl-C: how to resume, or that there is nothing to resume."""
+    if out is None:
+        return "interrupted before the run started"
+    if (out / "last" / "checkpoint.json").is_file():
+        return f"interrupted: resume with python train.py --resume {out}"
+    return (f"interrupted before the first checkpoint of {out}: nothing to resume; "
+            f"start again with another --out (or delete {out})")
+
+
+def _train(args, cfg, out: pathlib.Path):
+    """Set up JAX (compile cache, notes on stderr) and run ``sac.train``."""
+    from pushjax.training import sac  # noqa: PLC0415
+    import jax  # noqa: PLC0415
+
+    cache = enable_compile_cache(jax, disabled=args.no_compile_cache)
+    if jax.default_backend() == "cpu" and args.preset != "smoke" and cfg.total_steps > 100_000:
+        print(f"note: no GPU found (JAX backend: cpu). {cfg.total_steps:,} steps will take a long time "
+              "here; for a run of a few minutes use: python train.py --preset smoke", file=sys.stderr)
+    print(f"run directory: {out}  (devices: {cfg.devices or jax.local_device_count()} x "
+          f"{jax.devices()[0].device_kind}; reward {cfg.env.task.reward}; {cfg.num_envs} envs; "
+          f"alpha {'auto' if cfg.sac.alpha is None else cfg.sac.alpha})", file=sys.stderr, flush=True)
+    if cache:
+        print(f"compile cache: {cache}", file=sys.stderr)
+    return sac.train(cfg, out, resume_dir=args.resume, quiet=args.quiet, started_at=PROCESS_START)
+
+
+def main(argv=None, on_run_dir: Callable[[pathlib.Path], None] | None = None) -> int:
+    """The command line; returns the exit code (0 done, 2 bad input, 130 interrupted).
+    ``on_run_dir(path)`` is told the run directory as soon as it is known."""
+    args = parser().parse_args(argv)
+    if args.print_config:
+        return print_config(args)
+    os.environ.setdefault("XLA_PYTHON_CLIENT_PREALLOCATE", "false")
+    out = None
+    try:
+        from pushjax.config import ConfigError  # noqa: PLC0415
+        from pushjax.scene import ObjectFileError  # noqa: PLC0415
+        from pushjax.training import checkpoint as ckpt  # noqa: PLC0415
+
+        cfg, out = run_config(args)
+        created = not out.exists()
+        if on_run_dir is not None:
+            on_run_dir(out)
+        result = _train(args, cfg, out)
+    except (ConfigError, ObjectFileError, ckpt.CheckpointError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        _remove_if_empty_run(out if "created" in locals() and created else None)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print(f"\n{interrupt_message(out)}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    print(f"done: success {result.final_success_rate:.2f} after {result.env_steps:,} steps in "
+          f"{result.wall_s / 60:.1f} min; policy in {result.run_dir / 'final'}", file=sys.stderr)
+    if args.preset == "smoke":
+        print("(the smoke preset checks the pipeline in minutes; it is far too short to learn, so 0.00 "
+              "is expected. A policy that pushes: python train.py --preset fast, on a GPU)", file=sys.stderr)
+    print(f"next: python eval.py --checkpoint {result.run_dir / 'final'}", file=sys.stderr)
+    return 0
+
+
+class InterruptWatch:
+    """Ctrl-C that always ends the process within a moment.
+
+    Python turns SIGINT into KeyboardInterrupt only when the main thread runs Python code,
+    which it may not do for minutes inside a compiled JAX/Warp call, and even then the
+    interpreter's exit waits on threads that JAX and Warp leave running. Instead the signal
+    wakes this helper thread (``signal.set_wakeup_fd``), which prints where the run stands
+    and ends the process with ``os._exit(130)``. What was written stays whole: metrics.jsonl
+    is appended and closed per epoch, checkpoint files are renamed into place one by one
+    (a stop in the middle of saving RUN/last can leave its new policy with its old metadata)."""
+
+    def __init__(self):
+        self.run_dir: pathlib.Path | None = None
+        self._read, self._write = socket.socketpair()
+        self._write.setblocking(False)
+
+    def install(self) -> "InterruptWatch":
+        signal.signal(signal.SIGINT, lambda signum, frame: None)  # the helper thread acts
+        signal.set_wakeup_fd(self._write.fileno(), warn_on_full_buffer=False)
+        threading.Thread(target=self._wait, name="train-interrupt", daemon=True).start()
+        return self
+
+    def _wait(self) -> None:
+        while True:
+            data = self._read.recv(64)
+            if signal.SIGINT in data:
+                self.exit()
+
+    def exit(self) -> None:
+        """Print the resume hint, flush, and end the process (code 130) at once."""
+        try:
+            sys.stdout.flush()
+            print(f"\n{interrupt_message(self.run_dir)}", file=sys.stderr, flush=True)
+        finally:
+            os._exit(EXIT_INTERRUPTED)
+
+    def set_run_dir(self, path: pathlib.Path) -> None:
+        self.run_dir = path
+
+
+def cli() -> int:
+    """``python train.py``: main() with the Ctrl-C watch installed."""
+    watch = InterruptWatch().install()
+    code = main(on_run_dir=watch.set_run_dir)
+    if code == EXIT_INTERRUPTED:  # a KeyboardInterrupt got through: do not wait on threads either
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(cli())
