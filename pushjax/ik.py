@@ -20,16 +20,8 @@ import jax.numpy as jnp
 import mujoco
 import numpy as np
 
+from pushjax.geometry import down_rotation, quat_to_mat, rotation_angle
 from pushjax.scene import ARM_JOINTS, PUSHER_SITE
-
-
-def _quat_to_mat(q):
-    w, x, y, z = q
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])
 
 
 def _axis_angle(axis, angle):
@@ -42,12 +34,6 @@ def _axis_angle(axis, angle):
         [y * x * C + z * s, c + y * y * C, y * z * C - x * s],
         [z * x * C - y * s, z * y * C + x * s, c + z * z * C],
     ])
-
-
-def down_rotation(yaw):
-    """World rotation of a frame pointing down (z = -world z) with yaw about world z: Rz(yaw) Rx(pi)."""
-    c, s = jnp.cos(yaw), jnp.sin(yaw)
-    return jnp.array([[c, s, 0.0], [s, -c, 0.0], [0.0, 0.0, -1.0]])
 
 
 MAX_STEP_RAD = 0.2  # largest joint change per iteration: keeps big corrections stable
@@ -91,7 +77,7 @@ class PandaKinematics:
         pos, rot, jidx, jaxis, jpos = [], [], [], [], []
         for b in chain:
             pos.append(np.array(model.body_pos[b]))
-            rot.append(_quat_to_mat(model.body_quat[b]))
+            rot.append(quat_to_mat(model.body_quat[b]))
             j_in_body = [j for j in range(model.body_jntadr[b], model.body_jntadr[b] + model.body_jntnum[b])]
             idx = -1
             for j in j_in_body:
@@ -108,7 +94,7 @@ class PandaKinematics:
             raise IKError("joint1..joint7 must all lie on the chain from the base to the pusher site")
         rng = np.array([model.jnt_range[j] for j in arm])
         return PandaKinematics(tuple(pos), tuple(rot), tuple(jidx), tuple(jaxis), tuple(jpos),
-                               np.array(model.site_pos[site]), _quat_to_mat(model.site_quat[site]),
+                               np.array(model.site_pos[site]), quat_to_mat(model.site_quat[site]),
                                rng[:, 0].copy(), rng[:, 1].copy())
 
     # -- forward kinematics --------------------------------------------------------------
@@ -138,7 +124,7 @@ class PandaKinematics:
               damping: float = 1e-2, posture_gain: float = 0.1):
         """Joint targets (7,) moving the pusher site to ``target_p`` pointing down with
         ``target_yaw`` (world yaw, rad), starting from ``q0``. Fixed iteration count (jit)."""
-        target_R = down_rotation(target_yaw)
+        target_R = down_rotation(target_yaw, jnp)
         def body(_, q):
             r = self._residual(q, target_p, target_R)
             J = jax.jacfwd(self._residual)(q, target_p, target_R)
@@ -153,6 +139,5 @@ class PandaKinematics:
     def pose_error(self, q, target_p, target_yaw):
         """(position error m, orientation error rad) of q against a down-pointing target."""
         p, R = self.fk(q)
-        E = down_rotation(target_yaw) @ R.T
-        ang = jnp.arccos(jnp.clip((jnp.trace(E) - 1.0) / 2.0, -1.0, 1.0))
+        ang = rotation_angle(R, down_rotation(target_yaw, jnp), jnp)
         return jnp.linalg.norm(p - target_p), ang

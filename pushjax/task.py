@@ -23,6 +23,7 @@ from typing import Callable, NamedTuple
 
 from pushjax.config import TaskConfig
 from pushjax.contact import ContactReading
+from pushjax.geometry import yaw_of
 
 
 class TaskView(NamedTuple):
@@ -43,16 +44,11 @@ def view_from_data(data, ids, target_xy, task: TaskConfig, contact: ContactReadi
     # made the previous step's view alias the current one (Eq. 7 never saw progress).
     return TaskView(
         pusher_xy=xp.array(data.site_xpos[site, :2]),
-        pusher_yaw=yaw_from_xmat(xmat, xp) - task.neutral_yaw_rad,
+        pusher_yaw=yaw_of(xmat, xp) - task.neutral_yaw_rad,  # a down-pointing frame's yaw
         object_xy=xp.array(data.xipos[ids.object_body, :2]),
         target_xy=target_xy,
         contact=contact,
     )
-
-
-def yaw_from_xmat(xmat, xp):
-    """Yaw about world z of a frame pointing down (z axis = -world z): atan2 of its x axis."""
-    return xp.arctan2(xmat[1, 0], xmat[0, 0])
 
 
 

@@ -3,12 +3,14 @@ import math
 
 import jax.numpy as jnp
 import numpy as np
+
+from pushjax.geometry import down_rotation
 import pytest
 
 from pushjax.config import MJCF_DIR, TaskConfig
 from pushjax.ik import PandaKinematics
 from pushjax.real.controller import (FRANKA_MAX_JOINT_VEL, READY_Q, CartesianController, ControllerConfig,
-                                     ControllerError, down_rotation_np, load_arm_model)
+                                     ControllerError, load_arm_model)
 from pushjax.scene import build_scene
 
 
@@ -32,7 +34,7 @@ def _rot_err(Ra, Rb):
 @pytest.mark.parametrize("target,yaw", [((0.5, 0.3, 0.015), 0.0), ((0.45, -0.1, 0.015), 0.5),
                                         ((0.62, 0.1, 0.015), -0.8), ((0.35, 0.2, 0.05), 1.2)])
 def test_solve_matches_jax_ik(ctrl, kin, target, yaw):
-    q_mink = ctrl.solve(READY_Q, np.array(target), down_rotation_np(yaw))   # converged IK (numpy port)
+    q_mink = ctrl.solve(READY_Q, np.array(target), down_rotation(yaw, np))   # converged IK (numpy port)
     kin, solve = kin
     q_jax = np.asarray(solve(jnp.asarray(READY_Q), jnp.asarray(target), yaw, jnp.asarray(READY_Q)))
     p_m, R_m = ctrl.fk(q_mink)
@@ -55,7 +57,7 @@ def test_controller_respects_limits_and_holds_height(scale):
     task = TaskConfig()
     c = CartesianController(config=ControllerConfig(velocity_scale=scale))
     vmax = np.array(FRANKA_MAX_JOINT_VEL) * scale
-    q = c.solve(READY_Q, np.array([0.5, 0.3, task.pusher_height_m]), down_rotation_np(0.0))
+    q = c.solve(READY_Q, np.array([0.5, 0.3, task.pusher_height_m]), down_rotation(0.0, np))
     for k in range(40):
         action = np.array([np.sin(k), -1.0, np.cos(k)])
         q_new, ee = c.command(q, action)
@@ -69,17 +71,17 @@ def test_controller_respects_limits_and_holds_height(scale):
 
 def test_velocity_cap_binds_on_a_big_jump():
     c = CartesianController(config=ControllerConfig(velocity_scale=0.1))
-    q0 = c.solve(READY_Q, np.array([0.5, 0.3, 0.015]), down_rotation_np(0.0))
-    q1 = c.step_to_pose(q0, np.array([0.5, -0.1, 0.015]), down_rotation_np(0.0))   # 40 cm away: lags, no error
+    q0 = c.solve(READY_Q, np.array([0.5, 0.3, 0.015]), down_rotation(0.0, np))
+    q1 = c.step_to_pose(q0, np.array([0.5, -0.1, 0.015]), down_rotation(0.0, np))   # 40 cm away: lags, no error
     assert np.max(np.abs(q1 - q0) / (c.v_max * c.config.dt)) == pytest.approx(1.0, abs=1e-6)
 
 
 def test_unreachable_target_raises(ctrl):
-    q0 = ctrl.solve(READY_Q, np.array([0.5, 0.3, 0.015]), down_rotation_np(0.0))
+    q0 = ctrl.solve(READY_Q, np.array([0.5, 0.3, 0.015]), down_rotation(0.0, np))
     with pytest.raises(ControllerError, match="unreachable"):
-        ctrl.step_to_pose(q0, np.array([1.3, 0.0, 0.015]), down_rotation_np(0.0))
+        ctrl.step_to_pose(q0, np.array([1.3, 0.0, 0.015]), down_rotation(0.0, np))
     with pytest.raises(ControllerError, match="unreachable"):
-        ctrl.plan_to_pose(q0, np.array([0.0, 0.0, -0.5]), down_rotation_np(0.0))
+        ctrl.plan_to_pose(q0, np.array([0.0, 0.0, -0.5]), down_rotation(0.0, np))
 
 
 def test_any_panda_mjcf_with_other_joints(tmp_path):

@@ -4,7 +4,7 @@ The policy's action ``[dx, dy, dtheta]`` in [-1, 1]^3 is turned into an end-effe
 target exactly as in simulation (``pushjax.task.ee_target``: the same scaling, workspace
 clip and yaw limit), the target pose is the pusher site at ``task.pusher_height_m`` pointing
 straight down with yaw ``neutral_yaw + theta`` (``R = Rz(yaw) @ Rx(pi)``, as
-``pushjax.ik.down_rotation``), and mink solves a small QP per sub-step (``step_to_pose``):
+``pushjax.geometry.down_rotation``), and mink solves a small QP per sub-step (``step_to_pose``):
 
 * ``FrameTask`` on the site ``pusher`` (full 6-D pose: height, roll and pitch are held),
 * ``PostureTask`` toward a home posture (the redundant elbow),
@@ -54,6 +54,7 @@ from pushjax.config import MJCF_DIR, TaskConfig
 from pushjax.contact import no_contact
 from pushjax import franka
 from pushjax.errors import first_line
+from pushjax.geometry import down_rotation, rotation_angle, yaw_of
 from pushjax.scene import ARM_JOINTS, PUSHER_SITE
 from pushjax.servo import FRANKA_MAX_JOINT_ACC, FRANKA_MAX_JOINT_VEL  # rad/s, rad/s^2 (datasheet)
 
@@ -92,12 +93,6 @@ PLAN_MAX_DIP_M = 0.015
 
 class ControllerError(RuntimeError):
     """The controller cannot produce a safe command (unreachable target, bad model...)."""
-
-
-def down_rotation_np(yaw: float) -> np.ndarray:
-    """``Rz(yaw) @ Rx(pi)``: a frame pointing straight down with the given world yaw."""
-    c, s = math.cos(yaw), math.sin(yaw)
-    return np.array([[c, s, 0.0], [s, -c, 0.0], [0.0, 0.0, -1.0]])
 
 
 # --- arm-only model --------------------------------------------------------------------
@@ -372,7 +367,7 @@ class CartesianController:
     def view(self, q, object_xy, target_xy) -> task_lib.TaskView:
         """The task's view with the pusher from FK of ``q`` (no contact sensing)."""
         p, R = self.fk(q)
-        return task_lib.TaskView(pusher_xy=p[:2], pusher_yaw=task_lib.yaw_from_xmat(R, np) - self.task.neutral_yaw_rad,
+        return task_lib.TaskView(pusher_xy=p[:2], pusher_yaw=yaw_of(R, np) - self.task.neutral_yaw_rad,
                                  object_xy=np.asarray(object_xy, float), target_xy=np.asarray(target_xy, float),
                                  contact=no_contact(np))
 
@@ -380,13 +375,12 @@ class CartesianController:
         """``(x, y, theta)`` -> (position (3,), rotation (3, 3)) of the pusher site."""
         x, y, theta = (float(v) for v in ee_target)
         return (np.array([x, y, self.task.pusher_height_m]),
-                down_rotation_np(theta + self.task.neutral_yaw_rad))
+                down_rotation(theta + self.task.neutral_yaw_rad, np))
 
     @staticmethod
     def pose_error(p, R, target_p, target_R) -> tuple[float, float]:
         """(position error m, rotation error rad)."""
-        c = (np.trace(target_R @ R.T) - 1.0) / 2.0
-        return float(np.linalg.norm(p - target_p)), float(math.acos(min(1.0, max(-1.0, c))))
+        return float(np.linalg.norm(p - target_p)), float(rotation_angle(R, target_R, np))
 
     def _iterate(self, q0, target_p, target_R, n: int, dt: float, velocity_limited: bool) -> np.ndarray:
         """``n`` mink QP sub-steps of ``dt`` s from ``q0`` toward the pose: joint positions (7,)."""

@@ -566,7 +566,8 @@ def calibrate_sim(setup: SimSetup, n_poses: int = 12, seed: int = 0, settle_tick
     ``suggest_calibration_poses`` stations reached with mink; returns HandEyeCalibration.
 
     Uses only measured joints (FK) and camera images; the camera's true pose is not read."""
-    from pushjax.real.controller import ControllerError, down_rotation_np
+    from pushjax.geometry import down_rotation
+    from pushjax.real.controller import ControllerError
     from pushjax.real.handeye import CalibrationError, CalibrationRecorder, suggest_calibration_poses
     from pushjax.real.perception import AprilTagDetector
     robot, ctrl, cam = setup.robot, setup.controller, setup.camera
@@ -575,7 +576,7 @@ def calibrate_sim(setup: SimSetup, n_poses: int = 12, seed: int = 0, settle_tick
     # Nominal hand yaw: the hand tag (on the hand's +x face) turned toward the camera. Only
     # a rough direction is needed (the camera's azimuth as set up), not its pose.
     poses = suggest_calibration_poses(n_poses, center, radius_m, max_tilt_rad, seed=seed,
-                                      R_nominal=down_rotation_np(nominal_yaw))
+                                      R_nominal=down_rotation(nominal_yaw, np))
     rec = CalibrationRecorder()
     for i, T in enumerate(poses):
         try:

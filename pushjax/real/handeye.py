@@ -34,6 +34,7 @@ from typing import Callable, Iterable, Sequence
 import cv2
 import numpy as np
 
+from pushjax.geometry import rotation_angle
 from pushjax.real.transforms import invert_T, is_rotation, make_T, rotvec_to_R
 
 __all__ = [
@@ -257,10 +258,7 @@ def handeye_residuals(
     t_mean = t.mean(axis=0)
     R_mean = _mean_rotation(T[:3, :3] for T in Ts)
     rms_m = float(np.sqrt(np.mean(np.sum((t - t_mean) ** 2, axis=1))))
-    angs = []
-    for T in Ts:
-        c = (np.trace(R_mean.T @ T[:3, :3]) - 1.0) / 2.0
-        angs.append(math.acos(min(1.0, max(-1.0, c))))
+    angs = [float(rotation_angle(R_mean, T[:3, :3], np)) for T in Ts]
     rms_rad = float(np.sqrt(np.mean(np.square(angs))))
     return rms_m * 1e3, math.degrees(rms_rad), make_T(R_mean, t_mean)
 

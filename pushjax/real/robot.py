@@ -24,6 +24,7 @@ import mujoco
 import numpy as np
 
 from pushjax import randomization, servo
+from pushjax.geometry import yaw_of
 from pushjax.config import EnvConfig
 from pushjax.task_model import TaskModel
 from pushjax.scene import Scene
@@ -187,8 +188,7 @@ class SimFranka:
         return self.data.xipos[self.ids.object_body, :2].copy()
 
     def object_yaw(self) -> float:
-        R = self.data.xmat[self.ids.object_body].reshape(3, 3)
-        return float(np.arctan2(R[1, 0], R[0, 0]))
+        return float(yaw_of(self.data.xmat[self.ids.object_body].reshape(3, 3), np))
 
 class FrankaRobot:
     """A real Franka Panda through ``franky`` (joint position targets, asynchronous motions).

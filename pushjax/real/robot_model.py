@@ -38,6 +38,7 @@ import numpy as np
 
 from pushjax.config import MJCF_DIR
 from pushjax.errors import first_line
+from pushjax.geometry import rotation_angle
 from pushjax.franka import FRANKA_Q_LOWER, FRANKA_Q_UPPER, READY_Q  # rad, joints 1..7
 from pushjax.scene import ARM_JOINTS, PUSHER_SITE
 
@@ -167,8 +168,7 @@ class _ModelKinematics:
 
 def pose_error(T_a: np.ndarray, T_b: np.ndarray) -> tuple[float, float]:
     """(position error m, rotation angle rad) between two 4x4 poses."""
-    c = (np.trace(T_a[:3, :3].T @ T_b[:3, :3]) - 1.0) / 2.0
-    return float(np.linalg.norm(T_a[:3, 3] - T_b[:3, 3])), float(math.acos(min(1.0, max(-1.0, c))))
+    return float(np.linalg.norm(T_a[:3, 3] - T_b[:3, 3])), float(rotation_angle(T_a[:3, :3], T_b[:3, :3], np))
 
 
 def _angle(u: np.ndarray, v: np.ndarray) -> float:

@@ -12,6 +12,8 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
+from pushjax.geometry import rotation_angle, yaw_of
+
 __all__ = [
     "make_T",
     "invert_T",
@@ -68,10 +70,7 @@ def is_rotation(R: np.ndarray, tol: float = 1e-6) -> bool:
 def rotation_angle_rad(R_a: np.ndarray, R_b: np.ndarray) -> float:
     """Geodesic angle in **radians**, in [0, pi], of the relative rotation
     ``R_a^T R_b``. Accepts 3x3 rotations or 4x4 transforms (rotation part used)."""
-    R_a = np.asarray(R_a, dtype=np.float64)[:3, :3]
-    R_b = np.asarray(R_b, dtype=np.float64)[:3, :3]
-    c = (np.trace(R_a.T @ R_b) - 1.0) / 2.0
-    return float(np.arccos(np.clip(c, -1.0, 1.0)))
+    return float(rotation_angle(np.asarray(R_a, np.float64)[:3, :3], np.asarray(R_b, np.float64)[:3, :3], np))
 
 
 def rotation_angle_deg(R_a: np.ndarray, R_b: np.ndarray) -> float:
@@ -84,8 +83,7 @@ def yaw_from_T(T_a_b: np.ndarray) -> float:
 
     Computed as ``atan2(R[1,0], R[0,0])``, i.e. the heading of ``b``'s x axis
     projected onto ``a``'s xy plane (ZYX Euler yaw)."""
-    R = np.asarray(T_a_b, dtype=np.float64)[:3, :3]
-    return float(np.arctan2(R[1, 0], R[0, 0]))
+    return float(yaw_of(np.asarray(T_a_b, dtype=np.float64)[:3, :3], np))
 
 
 def rot_x(a: float) -> np.ndarray:
