@@ -77,6 +77,11 @@ def build_parser() -> argparse.ArgumentParser:
                            "like mjcf/objects/*.xml); named after the file")
     what.add_argument("--randomize-physics", action="store_true",
                       help="randomize mass and friction of --object-xml objects too (default: from the file)")
+    what.add_argument("--mass-range", type=float, nargs=2, metavar=("LO", "HI"),
+                      help="object mass range, kg, instead of Table 1's 0.2-0.5 (an evaluation-only axis; "
+                           "implies --randomize-physics)")
+    what.add_argument("--friction-range", type=float, nargs=2, metavar=("LO", "HI"),
+                      help="sliding friction range instead of Table 1's 0.5-1.0 (evaluation only)")
     what.add_argument("--episodes", type=int, default=50, metavar="N", help="episodes per object (default 50)")
     what.add_argument("--seed", type=int, default=0, help="episode i uses fold_in(PRNGKey(seed), i) (default 0)")
     sim = p.add_argument_group("simulator")
@@ -153,6 +158,9 @@ def _policy_specs(args) -> list[str]:
     given = [x for x in (args.checkpoint, args.policy, args.compare) if x]
     if len(given) != 1:
         raise UsageError("give exactly one of --checkpoint DIR, --policy scripted, --compare CKPT [CKPT ...]")
+    for opt, rng, lo_min in (("--mass-range", args.mass_range, 0.0), ("--friction-range", args.friction_range, 0.0)):
+        if rng is not None and not (lo_min < rng[0] <= rng[1]):
+            raise UsageError(f"{opt} takes LO HI with 0 < LO <= HI, got {rng[0]} {rng[1]}")
     specs = list(args.compare) if args.compare else [args.checkpoint or args.policy]
     return [s if s == "scripted" else resolve_checkpoint(s) for s in specs]
 
@@ -245,10 +253,15 @@ def _load_methods(specs: list[str]) -> list[Method]:
     return methods
 
 
-def _env_config(obj: ObjectSpec, task, randomize_physics: bool):
+def _env_config(obj: ObjectSpec, task, randomize_physics: bool, mass_range=None, friction_range=None):
     from pushjax.config import EnvConfig, RandomizationConfig
 
-    rand = RandomizationConfig(randomize_physics=True if obj.xml is None else randomize_physics)
+    ranges = {}
+    if mass_range:
+        ranges["mass_range_kg"] = tuple(mass_range)
+    if friction_range:
+        ranges["friction_range"] = tuple(friction_range)
+    rand = RandomizationConfig(randomize_physics=True if (obj.xml is None or ranges) else randomize_physics, **ranges)
     if obj.xml is None:
         return EnvConfig(object_name=obj.name, task=task, randomization=rand)
     return EnvConfig(object_name=obj.name, object_xml=obj.xml, task=task, randomization=rand)
@@ -320,7 +333,7 @@ def run(args) -> int:
             results[m.name] = []
             for obj in objects:
                 bar.set_postfix_str(f"{m.name}/{obj.name}")
-                cfg = _env_config(obj, m.task, args.randomize_physics)
+                cfg = _env_config(obj, m.task, args.randomize_physics, args.mass_range, args.friction_range)
                 results[m.name].append(sim.run(m.policy, cfg, args.seed, args.episodes, progress=bar,
                                                object_name=obj.name))
     finally:
@@ -343,7 +356,7 @@ def run(args) -> int:
         m, obj = methods[0], objects[0]
         vr = sim if isinstance(sim, R.MujocoRunner) else R.MujocoRunner()
         keys = R.mujoco_keys(args.seed, args.video_episodes)
-        video = render_episodes(vr, m.policy, _env_config(obj, m.task, args.randomize_physics), keys,
+        video = render_episodes(vr, m.policy, _env_config(obj, m.task, args.randomize_physics, args.mass_range, args.friction_range), keys,
                                 video_path, fps=m.task.control_hz)
         print(f"video: {video_path} ({video['episodes']} episodes of {m.name} on {obj.name}, {video['frames']} frames)")
 

@@ -1,0 +1,217 @@
+"""Procedural pushing objects: prisms beyond the paper's five, as object files any pushjax
+command loads (``--object FILE`` / ``--object-xml FILE``).
+
+Kinds (every object 4 cm tall, standing on the table, body origin at the footprint's centre):
+
+* ``box``: rectangular boxes of varied aspect ratio and footprint area;
+* ``polygon``: regular convex polygons (3-8 sides), a convex mesh prism;
+* ``irregular``: convex polygons from the convex hull of jittered points on a circle;
+* ``L`` / ``T``: compounds of two / three boxes on one body (non-convex outlines);
+* each with its centre of mass moved off the geometric centre by up to ``com_offset_m`` in
+  the table plane (an explicit ``<inertial>``: the pusher feels the offset, the task's d1 / d2
+  and the observation use the CoM, as the paper does).
+
+Families (``FAMILIES``): ``train`` draws from moderate ranges; ``eval`` from wider ones (longer,
+thinner, more sides, larger CoM offsets) with another seed, so an evaluation set is never a
+training draw. Round objects are many-sided meshes: MJX has no cylinder-box collision.
+
+  python -m pushjax.shapes --family eval --count 12 --seed 1 --out runs/shapes_eval
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import pathlib
+import sys
+from dataclasses import dataclass
+
+import numpy as np
+
+HALF_HEIGHT_M = 0.02        # every object 4 cm tall (as mjcf/objects/generate.py)
+NOMINAL_MASS_KG = 0.35      # Table 1's middle; environments redraw it per episode
+FRICTION = "0.75 0.005 0.0001"
+KINDS = ("box", "polygon", "irregular", "L", "T")
+
+
+class ShapeFamilyError(ValueError):
+    """An unknown family or kind, or a shape that cannot be built; the message says which."""
+
+
+@dataclass(frozen=True)
+class ShapeFamily:
+    """Parameter ranges of one family (lengths in m)."""
+
+    kinds: tuple[str, ...]
+    box_aspect: tuple[float, float]          # long side / short side
+    footprint_area_m2: tuple[float, float]
+    polygon_sides: tuple[int, int]           # inclusive
+    polygon_radius_m: tuple[float, float]    # circumradius
+    irregular_jitter: float                  # radial jitter, fraction of the radius
+    arm_length_m: tuple[float, float]        # L / T arms
+    arm_width_m: tuple[float, float]
+    com_offset_m: float                      # largest CoM offset from the centre, each axis
+
+
+FAMILIES = {
+    "train": ShapeFamily(kinds=KINDS, box_aspect=(1.0, 2.0), footprint_area_m2=(0.0025, 0.0045),
+                         polygon_sides=(3, 7), polygon_radius_m=(0.03, 0.045), irregular_jitter=0.2,
+                         arm_length_m=(0.05, 0.08), arm_width_m=(0.025, 0.035), com_offset_m=0.01),
+    "eval": ShapeFamily(kinds=KINDS, box_aspect=(1.0, 3.0), footprint_area_m2=(0.002, 0.006),
+                        polygon_sides=(3, 8), polygon_radius_m=(0.028, 0.05), irregular_jitter=0.3,
+                        arm_length_m=(0.05, 0.10), arm_width_m=(0.022, 0.04), com_offset_m=0.015),
+}
+
+
+@dataclass(frozen=True)
+class Shape:
+    name: str
+    kind: str
+    xml: str
+    params: dict
+
+
+def family(name: str) -> ShapeFamily:
+    if name not in FAMILIES:
+        raise ShapeFamilyError(f"unknown object family {name!r}; choose one of {', '.join(FAMILIES)}")
+    return FAMILIES[name]
+
+
+def _inertial(rng, fam: ShapeFamily, geoms_mass_kg: float, half_extent_m: float) -> tuple[str, tuple]:
+    """An explicit inertial with the CoM offset drawn in the table plane; inertia of a solid
+    of the object's size (a box of side 2 * half_extent), m = nominal mass."""
+    off = rng.uniform(-fam.com_offset_m, fam.com_offset_m, size=2)
+    a, h = 2 * half_extent_m, 2 * HALF_HEIGHT_M
+    ixx = geoms_mass_kg * (a * a + h * h) / 12
+    izz = geoms_mass_kg * (2 * a * a) / 12
+    return (f'<inertial pos="{off[0]:.5f} {off[1]:.5f} 0" mass="{geoms_mass_kg}" '
+            f'diaginertia="{ixx:.3e} {ixx:.3e} {izz:.3e}"/>'), tuple(float(v) for v in off)
+
+
+def _body(name: str, inertial: str, geoms: str, assets: str = "") -> str:
+    asset = f"  <asset>\n{assets}  </asset>\n" if assets else ""
+    return (f'<!-- pushjax procedural object {name} (pushjax.shapes). -->\n<mujoco model="{name}">\n{asset}'
+            f'  <worldbody>\n    <body name="object" pos="0.5 0.15 {HALF_HEIGHT_M}">\n'
+            f'      <freejoint name="object_free"/>\n      {inertial}\n{geoms}    </body>\n  </worldbody>\n</mujoco>\n')
+
+
+def _box_geom(name: str, hx: float, hy: float, x: float = 0.0, y: float = 0.0) -> str:
+    return (f'      <geom name="{name}" type="box" size="{hx:.5f} {hy:.5f} {HALF_HEIGHT_M}" pos="{x:.5f} {y:.5f} 0" '
+            f'friction="{FRICTION}" rgba="0.3 0.6 0.9 1"/>\n')
+
+
+def _prism_mesh(name: str, xy: np.ndarray) -> tuple[str, str]:
+    verts = "  ".join(f"{x:.6f} {y:.6f} {z:.6f}" for z in (-HALF_HEIGHT_M, HALF_HEIGHT_M) for x, y in xy)
+    asset = f'    <mesh name="{name}_mesh" vertex="{verts}"/>\n'
+    geom = f'      <geom name="{name}" type="mesh" mesh="{name}_mesh" friction="{FRICTION}" rgba="0.9 0.6 0.2 1"/>\n'
+    return asset, geom
+
+
+def _convex_hull_2d(points: np.ndarray) -> np.ndarray:
+    """Counter-clockwise hull (Andrew's monotone chain)."""
+    pts = sorted(map(tuple, points))
+    def cross(o, a, b):
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+    lower, upper = [], []
+    for p in pts:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
+            lower.pop()
+        lower.append(p)
+    for p in reversed(pts):
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
+            upper.pop()
+        upper.append(p)
+    return np.array(lower[:-1] + upper[:-1])
+
+
+def make_shape(kind: str, rng: np.random.Generator, fam: ShapeFamily, name: str) -> Shape:
+    """One object of ``kind`` drawn from ``fam``."""
+    u = lambda r: float(rng.uniform(*r))  # noqa: E731
+    if kind == "box":
+        aspect, area = u(fam.box_aspect), u(fam.footprint_area_m2)
+        short = math.sqrt(area / aspect)
+        hx, hy = aspect * short / 2, short / 2
+        inertial, off = _inertial(rng, fam, NOMINAL_MASS_KG, max(hx, hy))
+        return Shape(name, kind, _body(name, inertial, _box_geom(name, hx, hy)),
+                     {"size_m": [2 * hx, 2 * hy], "com_offset_m": off})
+    if kind in ("polygon", "irregular"):
+        n = int(rng.integers(fam.polygon_sides[0], fam.polygon_sides[1] + 1))
+        radius = u(fam.polygon_radius_m)
+        phase = float(rng.uniform(0, 2 * math.pi))
+        ang = phase + 2 * math.pi * np.arange(n) / n
+        r = np.full(n, radius)
+        if kind == "irregular":
+            n = max(n, 5)
+            ang = np.sort(rng.uniform(0, 2 * math.pi, n))
+            r = radius * (1 + rng.uniform(-fam.irregular_jitter, fam.irregular_jitter, n))
+        xy = _convex_hull_2d(np.stack([r * np.cos(ang), r * np.sin(ang)], axis=1))
+        xy = xy - xy.mean(axis=0)  # centred footprint
+        if len(xy) < 3:
+            raise ShapeFamilyError(f"{name}: the drawn polygon is degenerate")
+        asset, geom = _prism_mesh(name, xy)
+        inertial, off = _inertial(rng, fam, NOMINAL_MASS_KG, radius)
+        return Shape(name, kind, _body(name, inertial, geom, asset),
+                     {"vertices": len(xy), "radius_m": radius, "com_offset_m": off})
+    if kind in ("L", "T"):
+        length, width = u(fam.arm_length_m), u(fam.arm_width_m)
+        hw, hl = width / 2, length / 2
+        if kind == "L":  # a bar along x and a bar along y sharing the corner square
+            geoms = (_box_geom(f"{name}_a", hl, hw, 0.0, -hl + hw) +
+                     _box_geom(f"{name}_b", hw, hl - hw, -hl + hw, hw))
+        else:            # a bar along x at the top and a stem down from its middle
+            geoms = (_box_geom(f"{name}_a", hl, hw, 0.0, hl - hw) +
+                     _box_geom(f"{name}_b", hw, hl - hw, 0.0, -hw))
+        inertial, off = _inertial(rng, fam, NOMINAL_MASS_KG, hl)
+        return Shape(name, kind, _body(name, inertial, geoms), {"arm_m": length, "width_m": width, "com_offset_m": off})
+    raise ShapeFamilyError(f"unknown shape kind {kind!r}; choose one of {', '.join(KINDS)}")
+
+
+def generate(family_name: str, count: int, seed: int) -> list[Shape]:
+    """``count`` shapes of a family, cycling through its kinds; the same seed gives the same set."""
+    fam = family(family_name)
+    rng = np.random.default_rng([seed, sorted(FAMILIES).index(family_name)])
+    return [make_shape(fam.kinds[i % len(fam.kinds)], rng, fam, f"{family_name}{i:02d}_{fam.kinds[i % len(fam.kinds)]}")
+            for i in range(count)]
+
+
+def write(shapes: list[Shape], out: pathlib.Path) -> list[pathlib.Path]:
+    """One ``NAME.xml`` per shape and ``shapes.json`` (kind and parameters) in ``out``."""
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for s in shapes:
+        path = out / f"{s.name}.xml"
+        path.write_text(s.xml)
+        paths.append(path)
+    (out / "shapes.json").write_text(json.dumps({s.name: {"kind": s.kind, **s.params} for s in shapes}, indent=2))
+    return paths
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="python -m pushjax.shapes", description=__doc__.split("\n\n")[0],
+                                allow_abbrev=False)
+    p.add_argument("--family", default="eval", help=f"one of {', '.join(FAMILIES)} (default eval)")
+    p.add_argument("--count", type=int, default=10, help="shapes to generate (default 10)")
+    p.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
+    p.add_argument("--out", type=pathlib.Path, required=True, help="directory for the object files")
+    p.add_argument("--no-check", action="store_true", help="skip compiling each shape with the arena")
+    args = p.parse_args(argv)
+    try:
+        if args.count < 1:
+            raise ShapeFamilyError("--count must be >= 1")
+        paths = write(generate(args.family, args.count, args.seed), args.out)
+        if not args.no_check:
+            from pushjax.scene import ObjectFileError, build_scene  # noqa: PLC0415
+            for path in paths:
+                try:
+                    build_scene(str(path))
+                except ObjectFileError as exc:
+                    raise ShapeFamilyError(f"generated {path.name} does not load: {exc}") from None
+    except ShapeFamilyError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    print(f"{len(paths)} objects in {args.out} (index: {args.out / 'shapes.json'})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

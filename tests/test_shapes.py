@@ -1,0 +1,61 @@
+"""pushjax.shapes: procedural objects that load, rest on the table and follow their family."""
+import mujoco
+import numpy as np
+import pytest
+
+from pushjax import shapes
+from pushjax.scene import build_scene
+
+
+@pytest.fixture(scope="module")
+def eval_shapes(tmp_path_factory):
+    out = tmp_path_factory.mktemp("shapes")
+    s = shapes.generate("eval", 10, seed=1)
+    return s, shapes.write(s, out)
+
+
+def test_same_seed_same_set_other_family_other_set():
+    a = [s.xml for s in shapes.generate("eval", 5, seed=1)]
+    assert a == [s.xml for s in shapes.generate("eval", 5, seed=1)]
+    assert a != [s.xml for s in shapes.generate("train", 5, seed=1)]
+    assert {s.kind for s in shapes.generate("train", 10, seed=0)} == set(shapes.KINDS)
+
+
+def test_every_shape_loads_and_rests_on_the_table(eval_shapes):
+    _, paths = eval_shapes
+    for path in paths:
+        sc = build_scene(str(path))
+        m, d = sc.model, mujoco.MjData(sc.model)
+        b = sc.ids.object_body
+        mujoco.mj_forward(m, d)
+        z0 = d.xipos[b, 2]
+        for _ in range(200):  # 1 s untouched
+            mujoco.mj_step(m, d)
+        assert abs(d.xipos[b, 2] - z0) < 2e-3, path.name
+        assert np.linalg.norm(d.xipos[b, :2] - [0.5, 0.15] - m.body_ipos[b, :2]) < 5e-3, path.name
+
+
+def test_centre_of_mass_offsets_stay_within_the_family(eval_shapes):
+    s, paths = eval_shapes
+    lim = shapes.FAMILIES["eval"].com_offset_m
+    offsets = [np.abs(build_scene(str(p)).model.body_ipos[build_scene(str(p)).ids.object_body, :2]) for p in paths[:4]]
+    assert all(np.all(o <= lim + 1e-9) for o in offsets) and max(float(o.max()) for o in offsets) > 0.002
+
+
+def test_compounds_are_touching_boxes_without_overlap():
+    fam = shapes.FAMILIES["eval"]
+    rng = np.random.default_rng(0)
+    for kind in ("L", "T"):
+        xml = shapes.make_shape(kind, rng, fam, f"x_{kind}").xml
+        m = mujoco.MjModel.from_xml_string(xml)
+        boxes = [(m.geom_pos[i, :2], m.geom_size[i, :2]) for i in range(m.ngeom)]
+        assert len(boxes) == 2
+        (pa, sa), (pb, sb) = boxes
+        gap = np.abs(pa - pb) - (sa + sb)  # < 0 on an axis: the projections overlap there
+        assert np.isclose(max(gap), 0.0, atol=1e-5), kind  # they share a face, no more, no less
+
+
+def test_unknown_family_is_a_one_line_error(capsys, tmp_path):
+    assert shapes.main(["--family", "blobs", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "unknown object family 'blobs'" in err[0] and "train, eval" in err[0]
