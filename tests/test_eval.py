@@ -195,6 +195,21 @@ def test_video(tmp_path):
     assert ok and frame.shape == (360, 480, 3) and frame.std() > 5
 
 
+def test_gif_animation_at_half_size(tmp_path):
+    from PIL import Image
+
+    from pushjax.evaluation.video import osmesa_available
+
+    if not osmesa_available():
+        pytest.skip("needs libosmesa6")
+    g = tmp_path / "a.gif"
+    assert main(["--policy", "scripted", "--objects", "block", "--episodes", "1", "--video", str(g),
+                 "--video-episodes", "1", "--no-figures", "--quiet"]) == 0
+    im = Image.open(g)
+    assert im.format == "GIF" and im.size == (240, 180) and im.n_frames > 10
+    assert g.stat().st_size < 600_000
+
+
 def test_video_without_osmesa_is_one_line(tmp_path):
     """No OSMesa library (simulated by hiding it from ctypes): one line saying what to install."""
     shim = tmp_path / "shim"

@@ -95,7 +95,8 @@ def build_parser() -> argparse.ArgumentParser:
     out.add_argument("--json", metavar="FILE", help="write the report as JSON (atomically, only on success)")
     out.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     out.add_argument("--video", metavar="FILE.mp4",
-                     help="render episodes of the first object on C MuJoCo (camera 'overview') to an mp4")
+                     help="render episodes of the first object on C MuJoCo (camera 'overview') to an mp4, or to an "
+                          "animated GIF (half size) when FILE ends in .gif")
     out.add_argument("--video-episodes", type=int, default=3, metavar="K", help="episodes in the video (default 3)")
     out.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
@@ -292,8 +293,8 @@ def run(args) -> int:
     json_path = _writable_file(args.json, "--json") if args.json else None
     video_path = _writable_file(args.video, "--video") if args.video else None
     if video_path is not None:
-        if video_path.suffix.lower() != ".mp4":
-            raise UsageError(f"--video {video_path}: the file name must end in .mp4")
+        if video_path.suffix.lower() not in (".mp4", ".gif"):
+            raise UsageError(f"--video {video_path}: the file name must end in .mp4 or .gif")
 
     from pushjax.evaluation import figures, runner as R
 
@@ -375,16 +376,17 @@ def _fmt(v, spec: str) -> str:
 
 
 def print_report(methods: list[Method], summaries: dict, episodes: int, physics: str) -> None:
+    ow = max([12] + [len(o) + 1 for m in methods for o in summaries[m.name]])  # object column width
     for m in methods:
         s = summaries[m.name]
         radius = m.task.success_radius_m * 100
         print(f"\n{m.name} ({m.spec}) on {physics}, {episodes} episodes per object")
-        head = (f"{'object':<12} {'success@' + format(radius, '.0f') + 'cm':>11} {'steps mean':>10} "
+        head = (f"{'object':<{ow}} {'success@' + format(radius, '.0f') + 'cm':>11} {'steps mean':>10} "
                 f"{'steps med':>9} {'final d2 [m]':>12} {'return':>9}")
         print(head)
         print("-" * len(head))
         for obj, r in s.items():
-            print(f"{obj:<12} {r['success_rate']:>11.2f} {_fmt(r['mean_steps_success'], '.1f'):>10} "
+            print(f"{obj:<{ow}} {r['success_rate']:>11.2f} {_fmt(r['mean_steps_success'], '.1f'):>10} "
                   f"{_fmt(r['median_steps_success'], '.1f'):>9} {_fmt(r['final_distance_m_mean'], '.4f'):>12} "
                   f"{r['mean_return']:>9.2f}")
         bad = [f"{o}: {r['nonfinite']} non-finite" for o, r in s.items() if r["nonfinite"]]
@@ -395,16 +397,16 @@ def print_report(methods: list[Method], summaries: dict, episodes: int, physics:
         names = [m.name for m in methods]
         w = max(9, *(len(n) for n in names))
         print(f"\nSuccess rates, {episodes} episodes per object (paper Table 2 layout)")
-        head = f"{'Object':<12}" + "".join(f" {n:>{w}}" for n in names)
+        head = f"{'Object':<{ow}}" + "".join(f" {n:>{w}}" for n in names)
         print(head)
         print("-" * len(head))
         for o in objs:
-            print(f"{o:<12}" + "".join(f" {summaries[n][o]['success_rate']:>{w}.2f}" for n in names))
+            print(f"{o:<{ow}}" + "".join(f" {summaries[n][o]['success_rate']:>{w}.2f}" for n in names))
         print("\nMean steps to success")
         print(head)
         print("-" * len(head))
         for o in objs:
-            print(f"{o:<12}" + "".join(f" {_fmt(summaries[n][o]['mean_steps_success'], '.1f'):>{w}}" for n in names))
+            print(f"{o:<{ow}}" + "".join(f" {_fmt(summaries[n][o]['mean_steps_success'], '.1f'):>{w}}" for n in names))
 
 
 def _device() -> str:

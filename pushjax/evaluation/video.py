@@ -1,4 +1,4 @@
-"""Render evaluation episodes to an mp4 (offscreen ``mujoco.Renderer``, camera "overview").
+"""Render evaluation episodes to an mp4 or an animated GIF (offscreen ``mujoco.Renderer``, camera "overview").
 
 Headless machines render through OSMesa (CPU) or EGL (GPU). MuJoCo picks the OpenGL
 backend from ``MUJOCO_GL`` when it is *imported*, so ``choose_gl_backend`` must run before
@@ -95,6 +95,28 @@ def check_rendering(model) -> None:
         r.close()
 
 
+class _GifWriter:
+    """An animated GIF (Pillow), for the README: frames are kept and written at ``close``,
+    with one adaptive palette per frame; ``scale`` shrinks them (kB matter in a README)."""
+
+    def __init__(self, path: pathlib.Path, fps: float, scale: float = 0.5):
+        self.path, self.fps, self.scale, self.frames = path, fps, scale, []
+
+    def add(self, rgb) -> None:
+        from PIL import Image  # noqa: PLC0415
+
+        img = Image.fromarray(rgb)
+        if self.scale != 1.0:
+            img = img.resize((int(img.width * self.scale), int(img.height * self.scale)), Image.LANCZOS)
+        self.frames.append(img.convert("P", palette=Image.ADAPTIVE, colors=64))
+
+    def close(self) -> None:
+        if self.frames:
+            self.frames[0].save(str(self.path), format="GIF", save_all=True, append_images=self.frames[1:],
+                                duration=int(round(1000 / self.fps)), loop=0, optimize=True)
+            self.frames = []
+
+
 class _Writer:
     def __init__(self, path: pathlib.Path, fps: float, size: tuple[int, int]):
         self.path = path
@@ -142,7 +164,7 @@ def render_episodes(runner, policy, cfg, keys, path: pathlib.Path, fps: float,
     renderer = make_renderer(env.model, width, height)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
-    writer = _Writer(tmp, fps, (width, height))
+    writer = _GifWriter(tmp, fps) if path.suffix.lower() == ".gif" else _Writer(tmp, fps, (width, height))
     frames = 0
     last = None
     try:
