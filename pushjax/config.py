@@ -16,6 +16,7 @@ import pathlib
 from dataclasses import dataclass, field
 from typing import Literal
 
+from pushjax.errors import PushjaxError
 from pushjax.servo import SERVO_PROFILES
 
 REPO_ROOT = pathlib.Path(__file__).resolve().parent.parent
@@ -30,7 +31,7 @@ RewardName = Literal["contact", "baseline"]
 RewardNames = ("contact", "baseline")
 
 
-class ConfigError(ValueError):
+class ConfigError(PushjaxError, ValueError):
     """A setting is out of range or inconsistent; the message says which and why."""
 
 

@@ -20,6 +20,7 @@ import jax.numpy as jnp
 import mujoco
 import numpy as np
 
+from pushjax.errors import PushjaxError
 from pushjax.geometry import down_rotation, quat_to_mat, rotation_angle
 from pushjax.scene import ARM_JOINTS, PUSHER_SITE
 
@@ -39,7 +40,7 @@ def _axis_angle(axis, angle):
 MAX_STEP_RAD = 0.2  # largest joint change per iteration: keeps big corrections stable
 
 
-class IKError(RuntimeError):
+class IKError(PushjaxError, RuntimeError):
     """The model has no kinematic chain the IK understands."""
 
 

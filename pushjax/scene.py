@@ -21,7 +21,7 @@ import mujoco
 import numpy as np
 
 from pushjax.config import BUILTIN_OBJECTS, MJCF_DIR, OBJECTS_DIR
-from pushjax.errors import first_line
+from pushjax.errors import PushjaxError, first_line
 
 ARENA_XML = MJCF_DIR / "arena.xml"
 PUSHER_GEOMS = ("pusher_fingers",)
@@ -36,7 +36,7 @@ _SENSOR_INTPRM = (115, 2, SENSOR_SLOTS)
 _SUPPORTED_GEOMS = {mujoco.mjtGeom.mjGEOM_BOX: "box", mujoco.mjtGeom.mjGEOM_MESH: "mesh"}
 
 
-class ObjectFileError(ValueError):
+class ObjectFileError(PushjaxError, ValueError):
     """An object file cannot be used; the message says what is wrong and what to do."""
 
 

@@ -28,13 +28,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pushjax.errors import PushjaxError
+
 HALF_HEIGHT_M = 0.02        # every object 4 cm tall (as mjcf/objects/generate.py)
 NOMINAL_MASS_KG = 0.35      # Table 1's middle; environments redraw it per episode
 FRICTION = "0.75 0.005 0.0001"
 KINDS = ("box", "polygon", "irregular", "L", "T")
 
 
-class ShapeFamilyError(ValueError):
+class ShapeFamilyError(PushjaxError, ValueError):
     """An unknown family or kind, or a shape that cannot be built; the message says which."""
 
 

@@ -190,16 +190,18 @@ def test_critic_layer_norm_option_adds_layer_norm_to_the_critics_only():
     assert not any("LayerNorm" in n for n in pi_names)  # shipped policies load unchanged
 
 
-def test_compile_cache_is_gpu_only_and_can_be_turned_off(tmp_path, monkeypatch):
+def test_training_compile_cache_is_gpu_only_and_can_be_turned_off(tmp_path, monkeypatch):
     import jax
 
-    import train
+    from pushjax.compile_cache import enable_compile_cache
 
-    monkeypatch.setenv("JAX_COMPILATION_CACHE_DIR", str(tmp_path / "xla"))
-    assert train.enable_compile_cache(jax, disabled=True) is None
+    monkeypatch.setenv("PUSHJAX_JAX_CACHE", str(tmp_path / "xla"))
+    assert enable_compile_cache(disabled=True) is None
     if jax.default_backend() == "cpu":
-        assert train.enable_compile_cache(jax, disabled=False) is None
+        assert enable_compile_cache(cpu=False) is None
         assert not (tmp_path / "xla").exists()
+    monkeypatch.setenv("PUSHJAX_JAX_CACHE", "0")
+    assert enable_compile_cache() is None
 
 
 def test_resume_may_extend_steps_and_epochs_but_not_change_the_run():

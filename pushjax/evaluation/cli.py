@@ -15,6 +15,7 @@ import sys
 import time
 from dataclasses import dataclass
 
+from pushjax.errors import PushjaxError
 from pushjax.atomic import atomic_write_json
 from pushjax.config import BUILTIN_OBJECTS, TRAINING_OBJECT, UNSEEN_OBJECTS
 
@@ -22,7 +23,7 @@ EXIT_USAGE = 2
 PROG = "eval.py"
 
 
-class UsageError(ValueError):
+class UsageError(PushjaxError, ValueError):
     """Bad command-line input; the message is printed as one line."""
 
 
@@ -298,7 +299,9 @@ def run(args) -> int:
 
     from pushjax.evaluation import figures, runner as R
 
-    R.enable_compile_cache()
+    from pushjax.compile_cache import enable_compile_cache
+
+    enable_compile_cache()
     objects = _object_specs(args)
     methods = _load_methods(specs)
     if args.backend == "mjx":

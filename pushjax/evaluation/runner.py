@@ -16,19 +16,19 @@ instance. Built once per object, that is three fresh compilations per object (~5
 2-core CPU). ``MujocoRunner`` reuses the compiled functions of an earlier environment when
 what they close over (kinematics, home posture, task and randomization settings, nominal
 mass/friction) is identical, so only the first object pays for compilation. The JAX
-persistent compilation cache (``enable_compile_cache``) removes most of the rest across
+persistent compilation cache (``pushjax.compile_cache``) removes most of the rest across
 processes.
 """
 from __future__ import annotations
 
 import dataclasses
 import hashlib
-import os
-import pathlib
 from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
+
+
 
 from pushjax.config import EnvConfig
 
@@ -61,30 +61,6 @@ class ObjectRun:
     episodes: list[EpisodeResult]
     traces: list[Trace] = field(default_factory=list)
     wall_s: float = 0.0
-
-
-def enable_compile_cache() -> str | None:
-    """Turn on JAX's persistent compilation cache unless the user set one or disabled it.
-
-    ``PUSHJAX_JAX_CACHE``: a directory (default ``~/.cache/pushjax/jax``) or ``0`` to
-    disable. Returns the directory in use, or None.
-    """
-    import jax
-
-    if jax.config.jax_compilation_cache_dir:
-        return jax.config.jax_compilation_cache_dir
-    setting = os.environ.get("PUSHJAX_JAX_CACHE", "")
-    if setting.strip().lower() in ("0", "off", "false", "no"):
-        return None
-    path = pathlib.Path(setting or pathlib.Path.home() / ".cache" / "pushjax" / "jax").expanduser()
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-    except OSError:
-        return None  # unwritable home: run without the cache
-    jax.config.update("jax_compilation_cache_dir", str(path))
-    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
-    jax.config.update("jax_persistent_cache_min_entry_size_bytes", -1)
-    return str(path)
 
 
 def episode_keys(seed: int, n: int):

@@ -16,13 +16,15 @@ import pathlib
 import sys
 import warnings
 
+from pushjax.errors import PushjaxError
+
 CAMERA = "overview"
 WIDTH, HEIGHT = 480, 360
 INSTALL_HINT = ("install OSMesa (apt-get install -y libosmesa6) and run with MUJOCO_GL=osmesa, "
                 "or MUJOCO_GL=egl on a machine with a GPU driver")
 
 
-class VideoError(RuntimeError):
+class VideoError(PushjaxError, RuntimeError):
     """Rendering or writing the video is impossible here; the message says what to install."""
 
 

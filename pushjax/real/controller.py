@@ -53,7 +53,7 @@ from pushjax import task as task_lib
 from pushjax.config import MJCF_DIR, TaskConfig
 from pushjax.contact import no_contact
 from pushjax import franka
-from pushjax.errors import first_line
+from pushjax.errors import PushjaxError, first_line
 from pushjax.geometry import down_rotation, rotation_angle, yaw_of
 from pushjax.scene import ARM_JOINTS, PUSHER_SITE
 from pushjax.servo import FRANKA_MAX_JOINT_ACC, FRANKA_MAX_JOINT_VEL  # rad/s, rad/s^2 (datasheet)
@@ -91,7 +91,7 @@ BRANCH_Q5_TOL_RAD = 1.2       # forearm rotation (a wrist flip turns q5 by ~pi):
 PLAN_MAX_DIP_M = 0.015
 
 
-class ControllerError(RuntimeError):
+class ControllerError(PushjaxError, RuntimeError):
     """The controller cannot produce a safe command (unreachable target, bad model...)."""
 
 

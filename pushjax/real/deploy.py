@@ -69,7 +69,7 @@ import numpy as np
 
 from pushjax import task as task_lib
 from pushjax.config import TaskConfig
-from pushjax.errors import first_line
+from pushjax.errors import PushjaxError, first_line
 
 EXIT_OK, EXIT_FAILED, EXIT_ERROR = 0, 1, 2
 
@@ -152,7 +152,7 @@ class RunConfig:
     safety: SafetyConfig = field(default_factory=SafetyConfig)
 
 
-class RunConfigError(ValueError):
+class RunConfigError(PushjaxError, ValueError):
     """A run setting is unsafe or invalid; raised before the robot moves (one-line message)."""
 
 

@@ -34,6 +34,7 @@ from typing import Callable, Iterable, Sequence
 import cv2
 import numpy as np
 
+from pushjax.errors import PushjaxError
 from pushjax.geometry import rotation_angle
 from pushjax.real.transforms import invert_T, is_rotation, make_T, rotvec_to_R
 
@@ -63,7 +64,7 @@ _METHODS = {
 }
 
 
-class CalibrationError(RuntimeError):
+class CalibrationError(PushjaxError, RuntimeError):
     """Calibration failed, or a calibration file/data set is invalid."""
 
 

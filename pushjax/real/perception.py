@@ -26,6 +26,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from pushjax.errors import PushjaxError
 from pushjax.real.transforms import T_from_rvec_tvec, yaw_from_T
 
 __all__ = [
@@ -48,7 +49,7 @@ _FAMILIES = {
 }
 
 
-class PerceptionError(RuntimeError):
+class PerceptionError(PushjaxError, RuntimeError):
     """Invalid perception input or configuration (bad image, bad intrinsics, ...)."""
 
 

@@ -23,6 +23,7 @@ from typing import Protocol, runtime_checkable
 import mujoco
 import numpy as np
 
+from pushjax.errors import PushjaxError
 from pushjax import randomization, servo
 from pushjax.geometry import yaw_of
 from pushjax.config import EnvConfig
@@ -30,7 +31,7 @@ from pushjax.task_model import TaskModel
 from pushjax.scene import Scene
 
 
-class RobotError(RuntimeError):
+class RobotError(PushjaxError, RuntimeError):
     """The robot cannot be reached or refused a command; the message says which."""
 
 

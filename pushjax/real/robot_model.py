@@ -37,7 +37,7 @@ import mujoco
 import numpy as np
 
 from pushjax.config import MJCF_DIR
-from pushjax.errors import first_line
+from pushjax.errors import PushjaxError, first_line
 from pushjax.geometry import rotation_angle
 from pushjax.franka import FRANKA_Q_LOWER, FRANKA_Q_UPPER, READY_Q  # rad, joints 1..7
 from pushjax.scene import ARM_JOINTS, PUSHER_SITE
@@ -64,7 +64,7 @@ N_RANDOM_CONFIGS = 10
 CONFIG_SEED = 0
 
 
-class RobotModelError(ValueError):
+class RobotModelError(PushjaxError, ValueError):
     """The robot MJCF cannot stand for a Franka Panda; the one-line message says why and what to do."""
 
 

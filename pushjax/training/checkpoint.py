@@ -36,7 +36,7 @@ import jax
 import numpy as np
 
 from pushjax.atomic import atomic_write
-from pushjax.errors import first_line
+from pushjax.errors import PushjaxError, first_line
 from pushjax.config import TrainConfig, to_dict, train_config_from_dict
 from pushjax.task import observation_names
 
@@ -51,7 +51,7 @@ ACTION_NAMES = ("dx", "dy", "dtheta")
 _PACKAGES = ("jax", "jaxlib", "brax", "mujoco", "mujoco-mjx", "flax", "optax", "numpy", "mink")
 
 
-class CheckpointError(RuntimeError):
+class CheckpointError(PushjaxError, RuntimeError):
     """A checkpoint is missing, unreadable, corrupt or does not fit; the message says which."""
 
 

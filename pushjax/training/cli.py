@@ -157,8 +157,8 @@ def parser() -> argparse.ArgumentParser:
                    help="print the resolved configuration as JSON (the 'config' of RUN/config.json and of "
                         "checkpoints) and exit without training")
     p.add_argument("--no-compile-cache", action="store_true",
-                   help="on a GPU, do not keep compiled programs in ~/.cache/pushjax/xla (or "
-                        "$JAX_COMPILATION_CACHE_DIR); a second run with the same shapes then recompiles")
+                   help="on a GPU, do not keep compiled programs in ~/.cache/pushjax/xla ($PUSHJAX_JAX_CACHE or "
+                        "$JAX_COMPILATION_CACHE_DIR; PUSHJAX_JAX_CACHE=0 turns it off everywhere)")
     return p
 
 
@@ -227,23 +227,6 @@ def extend_for_resume(cfg, args):
     if args.impl != "auto":  # the physics backend may change with the machine
         cfg = dc.replace(cfg, env=dc.replace(cfg.env, impl=args.impl))
     return dc.replace(cfg, total_steps=args.total_steps or cfg.total_steps, epochs=args.epochs or cfg.epochs).validate()
-
-
-def enable_compile_cache(jax, *, disabled: bool) -> str | None:
-    """Keep XLA's compiled programs on disk, on GPU backends only (compiling the MJX step,
-    the SAC update and the evaluator takes about 2 min on the GPU; a repeat run with the same
-    shapes then loads them). Not on the CPU, where the Warp backend's FFI kernels live in the
-    programs. Returns the cache directory, or None."""
-    if disabled or jax.default_backend() != "gpu":
-        return None
-    path = os.environ.get("JAX_COMPILATION_CACHE_DIR") or str(pathlib.Path.home() / ".cache" / "pushjax" / "xla")
-    try:
-        pathlib.Path(path).mkdir(parents=True, exist_ok=True)
-    except OSError:
-        return None
-    jax.config.update("jax_compilation_cache_dir", path)
-    jax.config.update("jax_persistent_cache_min_compile_time_secs", 1.0)
-    return path
 
 
 def default_out(cfg) -> pathlib.Path:
@@ -332,7 +315,9 @@ def _train(args, cfg, out: pathlib.Path):
     from pushjax.training import sac  # noqa: PLC0415
     import jax  # noqa: PLC0415
 
-    cache = enable_compile_cache(jax, disabled=args.no_compile_cache)
+    from pushjax.compile_cache import enable_compile_cache  # noqa: PLC0415
+
+    cache = enable_compile_cache(disabled=args.no_compile_cache, cpu=False)
     if jax.default_backend() == "cpu" and args.preset != "smoke" and cfg.total_steps > 100_000:
         print(f"note: no GPU found (JAX backend: cpu). {cfg.total_steps:,} steps will take a long time "
               "here; for a run of a few minutes use: python train.py --preset smoke", file=sys.stderr)
