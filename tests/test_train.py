@@ -214,3 +214,15 @@ def test_resume_may_extend_steps_and_epochs_but_not_change_the_run():
     assert (longer.total_steps, longer.epochs, longer.sac) == (3000, 6, cfg.sac)
     with pytest.raises(ConfigError, match="--batch-size"):
         train.extend_for_resume(cfg, train.parser().parse_args(["--resume", "x", "--batch-size", "64"]))
+
+
+def test_algo_brax_still_trains_with_a_fixed_alpha(tmp_path):
+    """Brax's own sac.train behind --algo brax: trains, checkpoints its learner state in the same
+    msgpack format, and keeps alpha fixed through brax_hooks."""
+    from pushjax.policy import load_policy
+    from pushjax.training import sac
+    res = sac.train(tiny(0.2, 120, algo="brax"), tmp_path, quiet=True)
+    assert res.env_steps >= 120 and len(res.records) == 2
+    state = saved_learner_state(tmp_path / "last")
+    assert float(np.exp(np.asarray(state["alpha_params"]))) == pytest.approx(0.2, rel=1e-6)
+    assert load_policy(tmp_path / "final", TINY_TASK).act(np.zeros(7, np.float32)).shape == (3,)
