@@ -27,8 +27,9 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent.parent))
 import jax  # noqa: E402
 import numpy as np  # noqa: E402
 
-from pushjax.real.deploy import (FixedRateClock, RunConfig, SafetyConfig, _task_and_policy,  # noqa: E402
-                                 calibrate_sim, make_sim_setup, run_loop)
+from pushjax.real.cli import _task_and_policy  # noqa: E402
+from pushjax.real.deploy import FixedRateClock, RunConfig, SafetyConfig, run_loop  # noqa: E402
+from pushjax.real.sim_setup import calibrate_sim, make_sim_setup  # noqa: E402
 from pushjax.real.pose_source import CameraPoseSource, TagPoseEstimator, sim_object_tags  # noqa: E402
 from pushjax.real.sim_scene import true_T_base_cam  # noqa: E402
 from pushjax.real.transforms import rotation_angle_deg  # noqa: E402

@@ -13,9 +13,11 @@ import pytest
 
 from pushjax.config import TaskConfig
 from pushjax.policy import load_policy
+from pushjax.real import cli as deploy_cli
 from pushjax.real import deploy, robot_model
 from pushjax.real.deploy import (FixedRateClock, FrozenPoseDetector, RunConfig, RunConfigError, RunLog,
-                                 SafetyConfig, make_sim_setup, run_loop)
+                                 SafetyConfig, run_loop)
+from pushjax.real.sim_setup import make_sim_setup
 from pushjax.real.handeye import HandEyeCalibration
 from pushjax.real.perception import CameraIntrinsics, PerceptionError
 from pushjax.real.pose_source import GroundTruthPoseSource, ObjectPose
@@ -180,9 +182,9 @@ def test_target_within_the_success_radius_of_the_edge_is_rejected():
 
 def test_cli_target_outside_the_workspace(tmp_path, capsys, monkeypatch):
     opened = []
-    monkeypatch.setattr(deploy, "make_sim_setup", lambda *a, **k: opened.append(1))
+    monkeypatch.setattr(deploy_cli, "make_sim_setup", lambda *a, **k: opened.append(1))
     out = tmp_path / "run"
-    rc = deploy.main(["run", "--robot", "sim", "--perception", "truth", "--fast", "--out", str(out),
+    rc = deploy_cli.main(["run", "--robot", "sim", "--perception", "truth", "--fast", "--out", str(out),
                       "--target", *map(str, OUTSIDE_TARGET)])
     err = capsys.readouterr().err.strip()
     assert rc == deploy.EXIT_ERROR and err.startswith("error: target (0.850, -0.100) m is outside")
@@ -316,17 +318,17 @@ def _stage_joint_limit(session):
     (_stage_joint_limit, _Const([0, 0, 0]), "joint limit"),
 ], ids=["object_out", "frozen", "policy_error", "joint_limit"])
 def test_cli_safety_stop_writes_summary_and_fails(tmp_path, capsys, monkeypatch, stage, policy, cause):
-    monkeypatch.setattr(deploy, "_task_and_policy", lambda checkpoint: (TASK, policy))
-    real_open = deploy._open_sim
+    monkeypatch.setattr(deploy_cli, "_task_and_policy", lambda checkpoint: (TASK, policy))
+    real_open = deploy_cli._open_sim
 
     def open_staged(*a, **k):
         session = real_open(*a, **k)
         if stage is not None:
             stage(session)
         return session
-    monkeypatch.setattr(deploy, "_open_sim", open_staged)
+    monkeypatch.setattr(deploy_cli, "_open_sim", open_staged)
     out = tmp_path / "run"
-    rc = deploy.main(["run", "--robot", "sim", "--perception", "truth", "--fast", "--out", str(out),
+    rc = deploy_cli.main(["run", "--robot", "sim", "--perception", "truth", "--fast", "--out", str(out),
                       "--max-ticks", "60", "--target", *map(str, TARGET), "--robot-xml", str(PANDA_XML)])
     summary = json.loads((out / "summary.json").read_text())
     assert rc == deploy.EXIT_FAILED and summary["cause"].startswith(cause) and summary["success"] is False
@@ -338,9 +340,9 @@ def test_cli_safety_stop_writes_summary_and_fails(tmp_path, capsys, monkeypatch,
 def test_cli_setup_error_still_writes_summary(tmp_path, capsys, monkeypatch):
     def broken_setup(*a, **k):
         raise PerceptionError("cannot create an offscreen renderer (no display)")
-    monkeypatch.setattr(deploy, "make_sim_setup", broken_setup)
+    monkeypatch.setattr(deploy_cli, "make_sim_setup", broken_setup)
     out = tmp_path / "run"
-    rc = deploy.main(["run", "--robot", "sim", "--perception", "truth", "--fast", "--out", str(out)])
+    rc = deploy_cli.main(["run", "--robot", "sim", "--perception", "truth", "--fast", "--out", str(out)])
     err = capsys.readouterr().err.strip()
     assert rc == deploy.EXIT_ERROR and err == "error: cannot create an offscreen renderer (no display)"
     summary = json.loads((out / "summary.json").read_text())
@@ -425,12 +427,12 @@ def test_model_with_wider_joint_range_is_rejected(tmp_path):
 @pytest.mark.parametrize("command", ["run", "calibrate"])
 def test_cli_robot_xml_with_wrong_zeros(tmp_path, capsys, monkeypatch, command):
     opened = []
-    monkeypatch.setattr(deploy, "make_sim_setup", lambda *a, **k: opened.append(1))
+    monkeypatch.setattr(deploy_cli, "make_sim_setup", lambda *a, **k: opened.append(1))
     path = _panda_variant(tmp_path, "j6.xml", '<joint name="joint6" range',
                           f'<joint name="joint6" ref="{math.pi / 2}" range')
     args = ["--perception", "truth", "--fast", "--out", str(tmp_path / "o")] if command == "run" else \
         ["--out", str(tmp_path / "c.json")]
-    rc = deploy.main([command, "--robot", "sim", "--robot-xml", str(path), *args])
+    rc = deploy_cli.main([command, "--robot", "sim", "--robot-xml", str(path), *args])
     err = capsys.readouterr().err.strip()
     assert rc == deploy.EXIT_ERROR and "joint6" in err and len(err.splitlines()) == 1
     assert not opened
@@ -444,24 +446,24 @@ INTR = CameraIntrinsics(fx=500.0, fy=500.0, cx=319.5, cy=239.5, width=640, heigh
 def _calibration(tmp_path, intr=None):
     path = HandEyeCalibration(T_base_cam=np.eye(4)).save(tmp_path / "calib.json")
     if intr is not None:
-        deploy.record_calibration_camera(path, intr)
+        deploy_cli.record_calibration_camera(path, intr)
     return path
 
 
 def test_recorded_camera_is_kept_by_the_calibration_file(tmp_path):
     path = _calibration(tmp_path, INTR)
     assert np.allclose(HandEyeCalibration.load(path).T_base_cam, np.eye(4))   # still a valid calibration
-    assert deploy.check_calibration_camera(path, INTR) is True
+    assert deploy_cli.check_calibration_camera(path, INTR) is True
 
 
 def test_calibration_from_another_camera_is_refused(tmp_path):
     path = _calibration(tmp_path, CameraIntrinsics(900.0, 900.0, 639.5, 359.5, 1280, 720))
-    with pytest.raises(deploy.CliError, match=r"made with another camera \(1280x720 px"):
-        deploy.check_calibration_camera(path, INTR)
+    with pytest.raises(deploy_cli.CliError, match=r"made with another camera \(1280x720 px"):
+        deploy_cli.check_calibration_camera(path, INTR)
 
 
 def test_calibration_without_a_recorded_camera_warns(tmp_path, capsys):
-    assert deploy.check_calibration_camera(_calibration(tmp_path), INTR) is False
+    assert deploy_cli.check_calibration_camera(_calibration(tmp_path), INTR) is False
     assert "does not record its camera" in capsys.readouterr().err
 
 
@@ -472,7 +474,7 @@ def test_cli_franka_refuses_a_calibration_from_another_camera(tmp_path, capsys):
     (tmp_path / "tags.json").write_text(json.dumps([{"tag_id": 0, "size_m": 0.03, "T_tag_object": np.eye(4).tolist(),
                                                      "center_height_m": 0.04}]))
     out = tmp_path / "run"
-    rc = deploy.main(["run", "--robot", "franka", "--calibration", str(calib), "--intrinsics",
+    rc = deploy_cli.main(["run", "--robot", "franka", "--calibration", str(calib), "--intrinsics",
                       str(tmp_path / "intr.json"), "--object-tags", str(tmp_path / "tags.json"),
                       "--camera", "/dev/does-not-exist", "--out", str(out)])
     err = capsys.readouterr().err.strip()

@@ -12,8 +12,10 @@ import pytest  # noqa: E402
 
 from pushjax.config import TaskConfig  # noqa: E402
 from pushjax.policy import load_policy  # noqa: E402
-from pushjax.real import deploy  # noqa: E402
-from pushjax.real.deploy import FixedRateClock, RunConfig, RunLog, SafetyConfig, make_sim_setup, run_loop  # noqa: E402
+from pushjax.real import cli as deploy_cli  # noqa: E402
+from pushjax.real import sim_setup  # noqa: E402,F401
+from pushjax.real.deploy import FixedRateClock, RunConfig, RunLog, SafetyConfig, run_loop  # noqa: E402
+from pushjax.real.sim_setup import make_sim_setup  # noqa: E402
 from pushjax.real.perception import PerceptionError  # noqa: E402
 from pushjax.real.pose_source import (CameraPoseSource, GroundTruthPoseSource, ObjectPose,  # noqa: E402
                                       OpenCVCamera, TagPoseEstimator, sim_object_tags)
@@ -205,7 +207,7 @@ def test_unreachable_target_stops(setup):
 
 def test_cli_run_truth_writes_logs_and_plot(tmp_path, capsys):
     out = tmp_path / "run"
-    rc = deploy.main(["run", "--robot", "sim", "--perception", "truth", "--fast", "--out", str(out),
+    rc = deploy_cli.main(["run", "--robot", "sim", "--perception", "truth", "--fast", "--out", str(out),
                       "--max-ticks", "150"])
     assert rc == 0, capsys.readouterr().err
     rows = [json.loads(line) for line in (out / "ticks.jsonl").read_text().splitlines()]
@@ -220,19 +222,19 @@ def test_cli_bad_calibration(tmp_path, capsys, content, match):
     path = tmp_path / "calib.json"
     if content is not None:
         path.write_text(content)
-    rc = deploy.main(["run", "--robot", "sim", "--calibration", str(path), "--fast", "--out", str(tmp_path / "o")])
+    rc = deploy_cli.main(["run", "--robot", "sim", "--calibration", str(path), "--fast", "--out", str(tmp_path / "o")])
     err = capsys.readouterr().err.strip()
     assert rc == 2 and err.startswith("error: ") and match in err and len(err.splitlines()) == 1
 
 
 def test_cli_bad_checkpoint(tmp_path, capsys):
-    rc = deploy.main(["run", "--robot", "sim", "--perception", "truth", "--checkpoint", str(tmp_path), "--fast"])
+    rc = deploy_cli.main(["run", "--robot", "sim", "--perception", "truth", "--checkpoint", str(tmp_path), "--fast"])
     err = capsys.readouterr().err.strip()
     assert rc == 2 and "not a pushjax checkpoint" in err
 
 
 def test_cli_missing_calibration_argument(capsys):
-    rc = deploy.main(["run", "--robot", "sim", "--fast"])
+    rc = deploy_cli.main(["run", "--robot", "sim", "--fast"])
     assert rc == 2 and "--calibration" in capsys.readouterr().err
 
 
@@ -252,7 +254,7 @@ def test_franka_cli_without_franky(tmp_path, capsys):
                                                     "width": 640, "height": 480}))
     (tmp_path / "tags.json").write_text(json.dumps([{"tag_id": 0, "size_m": 0.03, "T_tag_object": np.eye(4).tolist(),
                                                      "center_height_m": 0.04}]))
-    rc = deploy.main(["run", "--robot", "franka", "--calibration", str(tmp_path / "c.json"), "--intrinsics",
+    rc = deploy_cli.main(["run", "--robot", "franka", "--calibration", str(tmp_path / "c.json"), "--intrinsics",
                       str(tmp_path / "intr.json"), "--object-tags", str(tmp_path / "tags.json"),
                       "--camera", "/dev/does-not-exist"])
     err = capsys.readouterr().err
@@ -279,7 +281,7 @@ def test_calibration_recovers_camera(cam_setup):
     from pushjax.real.transforms import rotation_angle_deg
     cam_setup.clock_box["clock"] = FixedRateClock(0.05, realtime=False)
     cam_setup.robot.reset_to(cam_setup.robot.core.q_home)
-    calib = deploy.calibrate_sim(cam_setup, n_poses=8, log=lambda m: None)
+    calib = sim_setup.calibrate_sim(cam_setup, n_poses=8, log=lambda m: None)
     T = true_T_base_cam(cam_setup.robot.model, cam_setup.robot.data)
     assert np.linalg.norm(calib.T_base_cam[:3, 3] - T[:3, 3]) < 0.005
     assert rotation_angle_deg(calib.T_base_cam, T) < 0.5

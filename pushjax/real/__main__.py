@@ -12,7 +12,7 @@ def main(argv=None) -> int:
     except VideoError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    from pushjax.real.deploy import main as deploy_main
+    from pushjax.real.cli import main as deploy_main
 
     return deploy_main(argv)
 
