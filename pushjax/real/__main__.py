@@ -1,5 +1,5 @@
 """``python -m pushjax.real {calibrate,run} ...`` (or ``pushjax-deploy``): the robot CLI of
-``pushjax.real.deploy``. It picks a working offscreen ``MUJOCO_GL`` first (OSMesa on a
+``pushjax.real.cli``. It picks a working offscreen ``MUJOCO_GL`` first (OSMesa on a
 display-less Linux; the simulated camera renders images), before anything imports MuJoCo."""
 import sys
 
