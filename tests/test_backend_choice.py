@@ -12,21 +12,24 @@ def test_warp_without_warp_lang_says_what_to_install(monkeypatch):
     assert mjx_env.resolve_impl("auto") == "jax"
 
 
+def _machine(monkeypatch, *, warp_installed=True, backend="gpu", warp_sees_gpu=True):
+    monkeypatch.setattr(mjx_env, "warp_available", lambda: warp_installed)
+    monkeypatch.setattr(mjx_env.jax, "default_backend", lambda: backend)
+    monkeypatch.setattr(mjx_env, "_warp_sees_the_gpu", lambda: warp_sees_gpu)
+
+
 def test_warp_on_a_gpu_it_cannot_see_names_the_other_backend(monkeypatch):
-    monkeypatch.setattr(mjx_env, "warp_available", lambda: True)
-    monkeypatch.setattr(mjx_env.jax, "default_backend", lambda: "gpu")
-    monkeypatch.setattr(mjx_env, "_warp_sees_the_gpu", lambda: False)
+    _machine(monkeypatch, warp_sees_gpu=False)
     with pytest.raises(ConfigError, match="Warp finds no CUDA device.*--impl jax"):
         mjx_env.resolve_impl("warp")
     assert mjx_env.resolve_impl("auto") == "jax"
 
 
 def test_auto_prefers_warp_where_it_runs(monkeypatch):
-    monkeypatch.setattr(mjx_env, "warp_available", lambda: True)
-    monkeypatch.setattr(mjx_env.jax, "default_backend", lambda: "gpu")
-    monkeypatch.setattr(mjx_env, "_warp_sees_the_gpu", lambda: True)
+    _machine(monkeypatch)
+    assert mjx_env.resolve_impl("auto") == "warp" and mjx_env.resolve_impl("jax") == "jax"
+    _machine(monkeypatch, backend="cpu", warp_sees_gpu=False)  # the CPU: Warp runs there too
     assert mjx_env.resolve_impl("auto") == "warp"
-    assert mjx_env.resolve_impl("jax") == "jax"
 
 
 def test_unknown_backend():
