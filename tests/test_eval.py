@@ -180,14 +180,20 @@ def test_compare_table(dummy_checkpoint, tmp_path, capsys):
     assert (out / "success.png").stat().st_size > 1000
 
 
-def test_video(tmp_path):
+def _render(tmp_path, name: str) -> pathlib.Path:
+    """One scripted block episode rendered by eval.py --video to tmp_path / name."""
     from pushjax.evaluation.video import osmesa_available
 
     if not osmesa_available():
         pytest.skip("needs libosmesa6")
-    v = tmp_path / "v.mp4"
-    assert main(["--policy", "scripted", "--objects", "block", "--episodes", "1", "--video", str(v),
+    path = tmp_path / name
+    assert main(["--policy", "scripted", "--objects", "block", "--episodes", "1", "--video", str(path),
                  "--video-episodes", "1", "--no-figures", "--quiet"]) == 0
+    return path
+
+
+def test_video(tmp_path):
+    v = _render(tmp_path, "v.mp4")
     cv2 = pytest.importorskip("cv2")
     cap = cv2.VideoCapture(str(v))
     assert cap.get(cv2.CAP_PROP_FRAME_COUNT) > 20
@@ -198,13 +204,7 @@ def test_video(tmp_path):
 def test_gif_animation_at_half_size(tmp_path):
     from PIL import Image
 
-    from pushjax.evaluation.video import osmesa_available
-
-    if not osmesa_available():
-        pytest.skip("needs libosmesa6")
-    g = tmp_path / "a.gif"
-    assert main(["--policy", "scripted", "--objects", "block", "--episodes", "1", "--video", str(g),
-                 "--video-episodes", "1", "--no-figures", "--quiet"]) == 0
+    g = _render(tmp_path, "a.gif")
     im = Image.open(g)
     assert im.format == "GIF" and im.size == (240, 180) and im.n_frames > 10
     assert g.stat().st_size < 600_000
