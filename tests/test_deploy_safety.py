@@ -480,3 +480,13 @@ def test_cli_franka_refuses_a_calibration_from_another_camera(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert rc == deploy.EXIT_ERROR and err.startswith("error: calibration file") and "another camera" in err
     assert len(err.splitlines()) == 1 and not out.exists()       # refused before the camera or robot opened
+
+
+def test_run_refuses_to_overwrite_a_previous_run(tmp_path, capsys):
+    out = tmp_path / "deploy"
+    out.mkdir()
+    (out / "summary.json").write_text('{"cause": "earlier run"}')
+    rc = deploy_cli.main(["run", "--robot", "sim", "--perception", "truth", "--fast", "--out", str(out)])
+    err = capsys.readouterr().err.strip()
+    assert rc == deploy.EXIT_ERROR and "--overwrite" in err and len(err.splitlines()) == 1
+    assert (out / "summary.json").read_text() == '{"cause": "earlier run"}'

@@ -50,7 +50,8 @@ checked against Franka's published kinematics first (``pushjax.real.robot_model`
 
 Exit codes: 0 success; 1 the run stopped without success (time limit or a safety stop,
 ``summary.json`` says which); 2 bad input or an error (one line on stderr; ``summary.json``
-is written whenever the output directory had been opened).
+is written whenever the output directory had been opened); 130 interrupted (Ctrl-C).
+``run`` refuses an ``--out`` that already holds a run's ``summary.json`` unless ``--overwrite``.
 """
 from __future__ import annotations
 
@@ -66,8 +67,9 @@ from typing import Callable
 import numpy as np
 
 from pushjax.config import TaskConfig
+from pushjax.errors import PushjaxError
 
-from pushjax.real.deploy import (EXIT_ERROR, EXIT_FAILED, EXIT_OK, JOINT_LIMIT_MARGIN_RAD, FixedRateClock, RunConfig,
+from pushjax.real.deploy import (EXIT_ERROR, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, JOINT_LIMIT_MARGIN_RAD, FixedRateClock, RunConfig,
                                  RunConfigError, RunLog, RunResult, SafetyConfig, move_to_start, one_line, plot_run,
                                  run_loop, validate_run_config, validate_target)
 from pushjax.real.sim_setup import calibrate_sim, make_sim_setup
@@ -81,7 +83,7 @@ PRINCIPAL_POINT_TOL_PX = 1.0                    # cx, cy
 DIST_TOL = 1e-3                                 # distortion coefficients, absolute
 
 
-class CliError(Exception):
+class CliError(PushjaxError):
     pass
 
 
@@ -126,7 +128,8 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--perception", choices=("camera", "truth"), default="camera",
                    help="sim: object poses from rendered images (camera) or ground truth")
     r.add_argument("--object-tags", help="franka: JSON list of object tags (see pose_source.load_object_tags)")
-    r.add_argument("--out", default="runs/deploy", help="output directory (logs, plot)")
+    r.add_argument("--out", default="runs/deploy", help="output directory (logs, plot; default runs/deploy)")
+    r.add_argument("--overwrite", action="store_true", help="replace the run already in --out")
     r.add_argument("--max-ticks", type=int, default=200)
     r.add_argument("--target", type=float, nargs=2, metavar=("X", "Y"))
     r.add_argument("--pose-timeout", type=float, default=0.25, help="s")
@@ -349,6 +352,8 @@ def _check_run_inputs(args) -> _RunInputs:
     """Load and check the policy, target, robot model, run settings and calibration; every
     failure is a one-line error raised before anything is opened or moved."""
     from pushjax.real.handeye import HandEyeCalibration
+    if (pathlib.Path(args.out) / "summary.json").exists() and not args.overwrite:
+        raise CliError(f"{args.out} already holds a run (summary.json); pass --overwrite or another --out")
     task, policy = _task_and_policy(args.checkpoint)
     if args.target is not None:
         validate_target(args.target, task)
@@ -415,8 +420,8 @@ def main(argv=None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_ERROR
     except KeyboardInterrupt:
-        print("error: interrupted (Ctrl-C)", file=sys.stderr)
-        return EXIT_ERROR
+        print("interrupted (Ctrl-C)", file=sys.stderr)
+        return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":

@@ -19,6 +19,7 @@ from pushjax.config import TaskConfig
 from pushjax.errors import PushjaxError, first_line
 
 EXIT_OK, EXIT_FAILED, EXIT_ERROR = 0, 1, 2
+EXIT_INTERRUPTED = 130  # 128 + SIGINT, as train.py and eval.py
 
 
 # --- clock ---------------------------------------------------------------------------------
