@@ -13,8 +13,10 @@
 Options default to the preset (fast unless --preset names another); where a preset is
 silent, to the paper's value (SAC: batch 100, lr 1e-3, buffer 1e6, discount 0.99, polyak
 0.995, alpha 0.2; 150 epochs x 20,000 steps; 50 evaluation episodes per epoch); the help
-below gives the paper's values. Options given on the command line override the preset. Options must be spelled out (--num-env is an error, not
---num-envs). Ctrl-C stops a run at once (exit code 130) and says how to resume it.
+below gives the paper's values. Options given on the command line override the preset.
+Options must be spelled out (--num-env is an error, not --num-envs). Ctrl-C stops a run at
+once (exit code 130) and says how to resume it. A progress bar with an ETA runs within each
+epoch (off with --quiet); TensorBoard logs are in RUN/tensorboard.
 """
 from __future__ import annotations
 
@@ -358,7 +360,7 @@ def main(argv=None, on_run_dir: Callable[[pathlib.Path], None] | None = None) ->
           f"{result.wall_s / 60:.1f} min; policy in {result.run_dir / 'final'}", file=sys.stderr)
     if args.preset == "smoke":
         print("(the smoke preset checks the pipeline in minutes; it is far too short to learn, so 0.00 "
-              "is expected. A policy that pushes: python train.py --preset fast, on a GPU)", file=sys.stderr)
+              "is expected. A policy that pushes: python train.py, on a GPU)", file=sys.stderr)
     print(f"next: python eval.py --checkpoint {result.run_dir / 'final'}", file=sys.stderr)
     return 0
 
