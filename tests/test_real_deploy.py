@@ -228,7 +228,8 @@ def test_cli_bad_calibration(tmp_path, capsys, content, match):
 
 
 def test_cli_bad_checkpoint(tmp_path, capsys):
-    rc = deploy_cli.main(["run", "--robot", "sim", "--perception", "truth", "--checkpoint", str(tmp_path), "--fast"])
+    rc = deploy_cli.main(["run", "--robot", "sim", "--perception", "truth", "--checkpoint", str(tmp_path), "--fast",
+                          "--out", str(tmp_path / "o")])
     err = capsys.readouterr().err.strip()
     assert rc == 2 and "not a pushjax checkpoint" in err
 
@@ -256,7 +257,7 @@ def test_franka_cli_without_franky(tmp_path, capsys):
                                                      "center_height_m": 0.04}]))
     rc = deploy_cli.main(["run", "--robot", "franka", "--calibration", str(tmp_path / "c.json"), "--intrinsics",
                       str(tmp_path / "intr.json"), "--object-tags", str(tmp_path / "tags.json"),
-                      "--camera", "/dev/does-not-exist"])
+                      "--camera", "/dev/does-not-exist", "--out", str(tmp_path / "o")])
     err = capsys.readouterr().err
     assert rc == 2 and ("no camera" in err or "pip install pushjax[franka]" in err)
 

@@ -352,8 +352,6 @@ def _check_run_inputs(args) -> _RunInputs:
     """Load and check the policy, target, robot model, run settings and calibration; every
     failure is a one-line error raised before anything is opened or moved."""
     from pushjax.real.handeye import HandEyeCalibration
-    if (pathlib.Path(args.out) / "summary.json").exists() and not args.overwrite:
-        raise CliError(f"{args.out} already holds a run (summary.json); pass --overwrite or another --out")
     task, policy = _task_and_policy(args.checkpoint)
     if args.target is not None:
         validate_target(args.target, task)
@@ -369,6 +367,8 @@ def _check_run_inputs(args) -> _RunInputs:
             raise CliError("--calibration FILE is required (make one with 'calibrate')")
         calib = HandEyeCalibration.load(args.calibration)
     franka_inputs = _load_franka_inputs(args, calib) if args.robot == "franka" else None
+    if (pathlib.Path(args.out) / "summary.json").exists() and not args.overwrite:  # the last check
+        raise CliError(f"{args.out} already holds a run (summary.json); pass --overwrite or another --out")
     return _RunInputs(task, policy, robot_xml, cfg, calib, franka_inputs)
 
 

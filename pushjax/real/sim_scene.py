@@ -201,12 +201,13 @@ def build_tagged_scene(object_name: str = "block", camera: CameraSpec = CameraSp
     else:
         side_size = 0.0
 
-    # Hand tag on the hand box's +x face (hand box: half sizes 0.03 x 0.1 x 0.028 at z=0.03).
+    # Hand tag on the +x face of the hand's box geom (its size and position read from the model).
     hand = spec.body("hand")
+    hand_box = max((g for g in hand.geoms if g.type == mujoco.mjtGeom.mjGEOM_BOX), key=lambda g: float(np.prod(g.size)))
     hand_total = hand_tag_size_m / frac
     # tag z (out of the face) = hand +x, tag y (up on the print) = hand -z (away from the fingers), x = hand -y
     R_face_np = np.column_stack([[0.0, -1.0, 0.0], [0.0, 0.0, -1.0], [1.0, 0.0, 0.0]])
-    face_pos = np.array([0.03 + TAG_THICKNESS_M / 2, 0.0, 0.03])
+    face_pos = np.array([hand_box.pos[0] + hand_box.size[0] + TAG_THICKNESS_M / 2, hand_box.pos[1], hand_box.pos[2]])
     tag_geom(hand, HAND_TAG_GEOM, hand_total, face_pos, _quat(R_face_np), tex=f"tag{hand_tag_id}")
 
     cam_q = look_at_quat(camera.pos, camera.look_at)
