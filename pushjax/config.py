@@ -157,6 +157,11 @@ class EnvConfig:
     object_name: str = TRAINING_OBJECT       # a built-in name, or None with object_xml
     object_xml: str | None = None            # path to a user object file (overrides the name)
     impl: Literal["auto", "jax", "warp"] = "auto"  # auto: warp where warp-lang imports, else jax
+    # Train on a family of procedural shapes (pushjax.shapes: "train" or "eval") instead of
+    # one object: family_count shapes drawn with family_seed, one chosen per episode (MJX only).
+    object_family: str | None = None
+    family_count: int = 10
+    family_seed: int = 0
     task: TaskConfig = field(default_factory=TaskConfig)
     randomization: RandomizationConfig = field(default_factory=RandomizationConfig)
 
@@ -208,6 +213,14 @@ class TrainConfig:
 
     def validate(self) -> "TrainConfig":
         self.env.task.validate()
+        if self.env.object_family is not None:
+            from pushjax.shapes import FAMILIES  # noqa: PLC0415
+
+            if self.env.object_family not in FAMILIES:
+                raise ConfigError(f"unknown --object-family {self.env.object_family!r}; choose one of "
+                                  f"{', '.join(FAMILIES)}")
+            if self.env.family_count < 1:
+                raise ConfigError(f"--family-count must be >= 1, got {self.env.family_count}")
         if self.num_envs < 1:
             raise ConfigError(f"--num-envs must be >= 1, got {self.num_envs}")
         if self.epochs < 1:

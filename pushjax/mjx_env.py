@@ -38,7 +38,9 @@ WARP_NJMAX = 128     # constraint rows per world
 # Warp's contact buffer is one pool shared by every world of a vmapped batch, so it is sized
 # for the largest batch the env will run in (``max_worlds``).
 # ``state.info`` entries that belong to one episode (a fresh reset replaces them).
-EPISODE_INFO_KEYS = ("rng", "target", "mass", "friction", "servo_pos", "servo_vel")
+EPISODE_INFO_KEYS = ("rng", "target", "mass", "friction", "servo_pos", "servo_vel", "slot")
+# A family scene's parked objects rest on the table: each adds contacts and constraint rows.
+WARP_NACONMAX_PER_PARKED, WARP_NJMAX_PER_PARKED = 12, 48
 
 
 def warp_available() -> bool:
@@ -137,20 +139,22 @@ class PushEnv(Env):
     def backend(self) -> str:
         return f"mjx-{self.impl}"
 
-    def _model(self, mass, friction):
-        f = randomization.object_physics(self._nominal, self.core.ids, mass, friction, jnp)
+    def _model(self, mass, friction, slot=0):
+        f = randomization.object_physics(self._nominal, self.core.ids_for(slot), mass, friction, jnp)
         return self.mx.replace(**f._asdict())
 
     def _make_data(self):
         if self.impl == "warp":
-            return mjx.make_data(self._mj_model, impl="warp", naconmax=WARP_NACONMAX * self.max_worlds,
-                                 njmax=WARP_NJMAX)
+            parked = self.core.slots - 1
+            return mjx.make_data(self._mj_model, impl="warp",
+                                 naconmax=(WARP_NACONMAX + WARP_NACONMAX_PER_PARKED * parked) * self.max_worlds,
+                                 njmax=WARP_NJMAX + WARP_NJMAX_PER_PARKED * parked)
         return mjx.make_data(self.mx)
 
-    def _view(self, d, target_xy, reading=None):
+    def _view(self, d, target_xy, reading=None, slot=0):
         if reading is None:
             reading = contact.decode(d.sensordata, self._sensor_adr, jnp)
-        return task.view_from_data(d, self.core.ids, target_xy, self.cfg.task, reading, jnp)
+        return task.view_from_data(d, self.core.ids_for(slot), target_xy, self.cfg.task, reading, jnp)
 
     def _substeps(self, m, d, q_cmd, ref: servo.ServoReference):
         """Physics substeps of one control step toward the joint targets ``q_cmd``, with the
@@ -178,29 +182,31 @@ class PushEnv(Env):
         # Kinematics only (positions, frames, sites): the observation needs nothing else, the start
         # is never in contact (sensordata stays zero = no contact), and the first mjx.step runs the
         # full forward pass anyway. mjx.forward here doubled the reset's compile time.
-        d = mjx.kinematics(self._model(params.mass, params.friction), d)
-        view = self._view(d, params.target_xy)
+        slot = jnp.asarray(params.slot, jnp.int32)
+        d = mjx.kinematics(self._model(params.mass, params.friction, slot), d)
+        view = self._view(d, params.target_xy, slot=slot)
         obs = task.observe(view, self.cfg.task, jnp)
         zero = jnp.zeros(())
         metrics = {k: zero for k in self._metric_names}
         metrics["d1"] = obs[0]
         metrics["d2"] = obs[1]
         info = {"rng": rng, "target": params.target_xy, "mass": params.mass, "friction": params.friction,
-                "servo_pos": q_arm, "servo_vel": jnp.zeros_like(q_arm)}
+                "servo_pos": q_arm, "servo_vel": jnp.zeros_like(q_arm), "slot": slot}
         return State(pipeline_state=d, obs=obs, reward=zero, done=zero, metrics=metrics, info=info)
 
     def step(self, state: State, action: jax.Array) -> State:
         d0 = state.pipeline_state
         info = state.info
         target_xy = info["target"]
-        prev = self._view(d0, target_xy)
+        slot = info["slot"]
+        prev = self._view(d0, target_xy, slot=slot)
         ee = task.ee_target(prev, action, self.cfg.task, jnp)
         q_now = d0.qpos[self.core.ids.arm_qpos_adr]
         q_cmd = self.core.joint_targets(q_now, ee)
-        m = self._model(info["mass"], info["friction"])
+        m = self._model(info["mass"], info["friction"], slot)
         ref = servo.ServoReference(info["servo_pos"], info["servo_vel"])
         d, reading, ref = self._substeps(m, d0, q_cmd, ref)
-        view = self._view(d, target_xy, reading)
+        view = self._view(d, target_xy, reading, slot=slot)
         res = task.evaluate_step(view, prev, self.cfg.task, jnp)
         obs = task.observe(view, self.cfg.task, jnp)
 

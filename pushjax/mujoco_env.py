@@ -17,7 +17,7 @@ import mujoco
 import numpy as np
 
 from pushjax import contact, randomization, servo, task
-from pushjax.config import EnvConfig
+from pushjax.config import ConfigError, EnvConfig
 from pushjax.task_model import TaskModel, end_of_step
 
 
@@ -39,6 +39,9 @@ class MujocoPushEnv:
     def __init__(self, cfg: EnvConfig = EnvConfig(), core: TaskModel | None = None):
         self.cfg = cfg
         self.core = core or TaskModel(cfg)
+        if self.core.slots > 1:
+            raise ConfigError("a family scene (--object-family) trains on MJX only; evaluate on C MuJoCo "
+                              "with single objects (eval.py --object-xml FILE ...)")
         self.model = copy.deepcopy(self.core.scene.model)  # private: mass/friction are rewritten
         self.data = mujoco.MjData(self.model)
         self._nominal_fields = randomization.ObjectPhysicsFields(

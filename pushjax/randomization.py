@@ -31,6 +31,7 @@ class EpisodeParams(NamedTuple):
     object_yaw: jax.Array      # () rad
     target_xy: jax.Array       # (2,) m, base frame
     pusher_xy: jax.Array       # (2,) m, base frame: where the pusher starts
+    slot: jax.Array = 0        # () int: the active object of a family scene (0 otherwise)
 
 
 def _uniform(key, lo_hi):
@@ -79,7 +80,8 @@ def nominal_fields(model) -> ObjectPhysicsFields:
 
 def object_physics(nominal: ObjectPhysicsFields, ids, mass, friction, xp) -> ObjectPhysicsFields:
     """Model arrays with the object's mass (kg) and sliding friction replaced."""
-    b, dofs, geoms = ids.object_body, slice(ids.object_dof_adr, ids.object_dof_adr + 6), ids.object_geoms
+    # Index arrays, not slices: in a family scene the object's body and dofs are traced values.
+    b, dofs, geoms = ids.object_body, ids.object_dof_adr + xp.arange(6), ids.object_geoms
     scale = mass / ids.nominal_mass
 
     def setv(arr, idx, val):

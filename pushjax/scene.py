@@ -13,6 +13,8 @@ convex-mesh geoms (see ``mjcf/objects/generate.py``). The loader
 """
 from __future__ import annotations
 
+import dataclasses
+
 import os
 import pathlib
 from dataclasses import dataclass
@@ -56,6 +58,17 @@ class SceneIds:
     contact_sensor_adr: np.ndarray  # (n_pairs,) sensordata address of each contact sensor
     nominal_mass: float           # kg, object mass in the file
     nominal_inertia: np.ndarray   # (3,) object body inertia in the file
+    # A family scene (``build_family_scene``) holds several objects, one active per episode
+    # (slot 0 = the fields above); None for a one-object scene. object_geoms then lists every
+    # object's geoms (friction is set on all: parked objects touch nothing but the table).
+    slot_bodies: np.ndarray | None = None      # (K,) body ids
+    slot_qpos_adr: np.ndarray | None = None    # (K,) free-joint qpos addresses
+    slot_dof_adr: np.ndarray | None = None     # (K,) free-joint dof addresses
+    slot_nominal_mass: np.ndarray | None = None  # (K,) kg
+
+    @property
+    def slots(self) -> int:
+        return 1 if self.slot_bodies is None else len(self.slot_bodies)
 
 
 @dataclass(frozen=True)
@@ -116,23 +129,23 @@ def _validate_object(spec: mujoco.MjSpec, path: pathlib.Path) -> mujoco.MjsBody:
     return body
 
 
-def build_spec(object_name_or_path: str = "block") -> tuple[mujoco.MjSpec, pathlib.Path]:
-    path = resolve_object_path(object_name_or_path)
+def _attach_object(spec: mujoco.MjSpec, path: pathlib.Path, body_name: str, prefix: str) -> None:
+    """Validate the object file at ``path`` and attach its object body to ``spec`` as
+    ``body_name`` (free joint, collision settings, one contact sensor per pusher geom x object geom)."""
     obj_spec = _load_object_spec(path)
     body = _validate_object(obj_spec, path)
-    spec = mujoco.MjSpec.from_file(str(ARENA_XML))
     frame = spec.worldbody.add_frame()
-    frame.attach_body(body, "object/", "")  # a prefix keeps the object's names apart
-    obj = spec.body("object/" + OBJECT_BODY)
-    obj.name = OBJECT_BODY
+    frame.attach_body(body, prefix, "")  # a prefix keeps the object's names apart
+    obj = spec.body(prefix + OBJECT_BODY)
+    obj.name = body_name
     joints = obj.find_all(mujoco.mjtObj.mjOBJ_JOINT)
     if not joints:
-        obj.add_freejoint(name="object_free")
+        obj.add_freejoint(name=f"{body_name}_free")
     elif len(joints) != 1 or joints[0].type != mujoco.mjtJoint.mjJNT_FREE:
         raise ObjectFileError(f"object file {path}: body '{OBJECT_BODY}' may only have one free joint")
     for i, g in enumerate(obj.find_all(mujoco.mjtObj.mjOBJ_GEOM)):
         if not g.name:
-            g.name = f"object_geom{i}"
+            g.name = f"{body_name}_geom{i}"
         g.contype = 0
         g.conaffinity = 3
         g.margin = 0.0
@@ -148,6 +161,12 @@ def build_spec(object_name_or_path: str = "block") -> tuple[mujoco.MjSpec, pathl
             s.reftype = mujoco.mjtObj.mjOBJ_GEOM
             s.refname = g.name
             s.intprm[:3] = _SENSOR_INTPRM
+
+
+def build_spec(object_name_or_path: str = "block") -> tuple[mujoco.MjSpec, pathlib.Path]:
+    path = resolve_object_path(object_name_or_path)
+    spec = mujoco.MjSpec.from_file(str(ARENA_XML))
+    _attach_object(spec, path, OBJECT_BODY, "object/")
     return spec, path
 
 
@@ -191,6 +210,31 @@ def build_scene(object_name_or_path: str = "block") -> Scene:
     model = _compile(spec, path)
     name = object_name_or_path if object_name_or_path in BUILTIN_OBJECTS else path.stem
     return Scene(model=model, ids=resolve_ids(model), object_name=name, object_path=str(path))
+
+
+def family_body_name(k: int) -> str:
+    """The body of object slot ``k`` in a family scene (slot 0 is ``object``)."""
+    return OBJECT_BODY if k == 0 else f"{OBJECT_BODY}{k}"
+
+
+def build_family_scene(paths: list, name: str) -> Scene:
+    """One scene holding every object file of ``paths`` (a training family): slot k's body is
+    ``family_body_name(k)``; the environment keeps one active per episode at the start pose and
+    parks the others on the table far from the arm (``pushjax.task_model``)."""
+    if not paths:
+        raise ObjectFileError(f"object family {name}: no object files")
+    spec = mujoco.MjSpec.from_file(str(ARENA_XML))
+    for k, path in enumerate(paths):
+        _attach_object(spec, resolve_object_path(str(path)), family_body_name(k), f"slot{k}/")
+    model = _compile(spec, pathlib.Path(paths[0]))
+    ids = resolve_ids(model)
+    bodies = np.array([model.body(family_body_name(k)).id for k in range(len(paths))])
+    jnt = model.body_jntadr[bodies]
+    ids = dataclasses.replace(
+        ids, object_geoms=np.nonzero(np.isin(model.geom_bodyid, bodies))[0], slot_bodies=bodies,
+        slot_qpos_adr=np.array(model.jnt_qposadr[jnt]), slot_dof_adr=np.array(model.jnt_dofadr[jnt]),
+        slot_nominal_mass=np.array(model.body_mass[bodies]))
+    return Scene(model=model, ids=ids, object_name=name, object_path=str(paths[0]))
 
 
 def object_rest_height(model: mujoco.MjModel, ids: SceneIds) -> float:

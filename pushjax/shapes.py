@@ -188,6 +188,22 @@ def write(shapes: list[Shape], out: pathlib.Path) -> list[pathlib.Path]:
     return paths
 
 
+def family_files(family_name: str, count: int, seed: int) -> list[pathlib.Path]:
+    """The object files of ``generate(family_name, count, seed)``, written once to
+    ``~/.cache/pushjax/shapes/<family>-s<seed>-n<count>`` (a temporary directory if that is not
+    writable); the same arguments give the same files."""
+    import os  # noqa: PLC0415
+    import tempfile  # noqa: PLC0415
+
+    shapes = generate(family_name, count, seed)
+    base = pathlib.Path(os.environ.get("PUSHJAX_SHAPES_DIR", pathlib.Path.home() / ".cache" / "pushjax" / "shapes"))
+    out = base / f"{family_name}-s{seed}-n{count}"
+    try:
+        return write(shapes, out)
+    except OSError:
+        return write(shapes, pathlib.Path(tempfile.mkdtemp(prefix="pushjax-shapes-")))
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m pushjax.shapes", description=__doc__.split("\n\n")[0],
                                 allow_abbrev=False)

@@ -8,17 +8,22 @@ neither Brax nor MJX, so the robot path does not pull them in.
 """
 from __future__ import annotations
 
+import dataclasses
 from typing import Any, NamedTuple
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 
 from pushjax import franka, randomization, servo, task
 from pushjax.config import EnvConfig
 from pushjax.ik import PandaKinematics
-from pushjax.scene import Scene, build_scene, object_nominal_friction, object_rest_height
+from pushjax.scene import Scene, build_family_scene, build_scene, object_nominal_friction, object_rest_height
 
 READY_Q = np.array(franka.READY_Q)
+# A family scene's inactive objects rest on the table here, beyond the arm's reach (m, base frame).
+PARK_X_M, PARK_Y0_M, PARK_DY_M = 1.5, -1.0, 0.25
+FAMILY_KEY = 7919  # fold_in constant of the per-episode object choice
 
 
 class StepEnd(NamedTuple):
@@ -49,7 +54,7 @@ class TaskModel:
     def __init__(self, cfg: EnvConfig, scene: Scene | None = None):
         self.cfg = cfg
         self.task_cfg = cfg.task.validate()
-        self.scene = scene or build_scene(cfg.object_xml or cfg.object_name)
+        self.scene = scene or self._build_scene(cfg)
         m = self.scene.model
         self.ids = self.scene.ids
         self.kin = PandaKinematics.from_model(m)
@@ -66,9 +71,36 @@ class TaskModel:
         self.q_home = np.asarray(self.kin.solve(jnp.asarray(READY_Q), start, self.task_cfg.neutral_yaw_rad,
                                                 jnp.asarray(READY_Q), iterations=60))
 
+    @staticmethod
+    def _build_scene(cfg: EnvConfig) -> Scene:
+        if cfg.object_family:
+            from pushjax import shapes  # noqa: PLC0415
+
+            paths = shapes.family_files(cfg.object_family, cfg.family_count, cfg.family_seed)
+            return build_family_scene(paths, f"family:{cfg.object_family}")
+        return build_scene(cfg.object_xml or cfg.object_name)
+
+    @property
+    def slots(self) -> int:
+        """Objects in the scene: 1, or a family's size (one active per episode)."""
+        return self.ids.slots
+
     def episode(self, key) -> randomization.EpisodeParams:
-        return randomization.draw_episode(key, self.cfg.randomization, self.task_cfg,
-                                          self.ids.nominal_mass, self.nominal_friction)
+        params = randomization.draw_episode(key, self.cfg.randomization, self.task_cfg,
+                                            self.ids.nominal_mass, self.nominal_friction)
+        if self.slots > 1:  # a family: which object this episode pushes (uniform)
+            params = params._replace(slot=jax.random.randint(jax.random.fold_in(key, FAMILY_KEY), (), 0, self.slots))
+        return params
+
+    def ids_for(self, slot):
+        """The scene ids with the object fields of ``slot`` (a traced int in a family scene)."""
+        if self.slots == 1:
+            return self.ids
+        i = self.ids
+        return dataclasses.replace(i, object_body=jnp.asarray(i.slot_bodies)[slot],
+                                   object_qpos_adr=jnp.asarray(i.slot_qpos_adr)[slot],
+                                   object_dof_adr=jnp.asarray(i.slot_dof_adr)[slot],
+                                   nominal_mass=jnp.asarray(i.slot_nominal_mass, jnp.float32)[slot])
 
     def start_q(self, pusher_xy):
         """Joint configuration with the pusher at ``pusher_xy`` (IK from the home posture)."""
@@ -103,6 +135,12 @@ class TaskModel:
         a = self.ids.object_qpos_adr
         obj = xp.concatenate([params.object_xy, xp.asarray([self.rest_height]),
                               randomization.yaw_quat(params.object_yaw, xp)])
+        if self.slots > 1:  # the active object at the start pose, the others parked (jax only)
+            qpos = qpos.at[self.ids.arm_qpos_adr].set(q_arm)
+            for k, adr in enumerate(self.ids.slot_qpos_adr):
+                parked = jnp.array([PARK_X_M, PARK_Y0_M + PARK_DY_M * k, self.rest_height, 1.0, 0.0, 0.0, 0.0])
+                qpos = qpos.at[int(adr):int(adr) + 7].set(jnp.where(params.slot == k, obj, parked))
+            return qpos
         if xp is np:
             qpos[self.ids.arm_qpos_adr] = q_arm
             qpos[a:a + 7] = obj

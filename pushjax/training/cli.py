@@ -107,6 +107,10 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--reward", choices=("contact", "baseline"), default="contact",
                    help="contact: paper Eq. 6 (default); baseline: paper Eq. 7")
     p.add_argument("--object", default="block", help="training object: a built-in name or an object .xml")
+    p.add_argument("--object-family", metavar="NAME",
+                   help="train on a family of procedural shapes instead (pushjax.shapes: train or eval), "
+                        "one drawn per episode")
+    p.add_argument("--family-count", type=_positive_int, help="shapes in the family (default 10)")
     p.add_argument("--num-envs", type=_positive_int, help="parallel environments (paper: 64)")
     p.add_argument("--total-steps", type=_positive_int, help="environment steps in all (default 3,000,000)")
     p.add_argument("--epochs", type=_positive_int, help="epochs; one evaluation after each (default 150)")
@@ -198,7 +202,8 @@ def build_config(args):
         shaping_discount=sac.discount,
         max_steps=pick(args.max_steps, "max_steps", task_d.max_steps),
         randomize_target=pick(args.randomize_target, "randomize_target", task_d.randomize_target))
-    env = EnvConfig(object_name=args.object, impl=args.impl, task=task)
+    env = EnvConfig(object_name=args.object, impl=args.impl, task=task, object_family=args.object_family,
+                    family_count=args.family_count or EnvConfig().family_count)
     return TrainConfig(
         env=env, sac=sac,
         num_envs=num_envs,
@@ -341,6 +346,7 @@ def main(argv=None, on_run_dir: Callable[[pathlib.Path], None] | None = None) ->
     out = None
     try:
         from pushjax.config import ConfigError  # noqa: PLC0415
+        from pushjax.errors import PushjaxError  # noqa: PLC0415
         from pushjax.scene import ObjectFileError  # noqa: PLC0415
         from pushjax.training import checkpoint as ckpt  # noqa: PLC0415
 
@@ -349,7 +355,7 @@ def main(argv=None, on_run_dir: Callable[[pathlib.Path], None] | None = None) ->
         if on_run_dir is not None:
             on_run_dir(out)
         result = _train(args, cfg, out)
-    except (ConfigError, ObjectFileError, ckpt.CheckpointError) as exc:
+    except (ConfigError, ObjectFileError, ckpt.CheckpointError, PushjaxError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         _remove_if_empty_run(out if "created" in locals() and created else None)
         return EXIT_USAGE
