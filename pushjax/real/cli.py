@@ -332,7 +332,8 @@ def _finish(log: RunLog, res: RunResult | None, error: BaseException | None, arg
     log.close(_summary(res, error, args, target_xy))
     try:
         title = f"{args.object}: {res.cause if res else 'error'}"
-        plot_run(log.ticks, pathlib.Path(args.out) / "fig12.png", title=title)
+        plot_run(log.ticks, pathlib.Path(args.out) / "fig12.png", title=title,
+                 final_d2=res.final_d2 if res else None)
     except Exception as exc:  # noqa: BLE001 - the plot is a convenience
         print(f"warning: could not write the plot: {one_line(exc)}", file=sys.stderr)
 

@@ -302,8 +302,11 @@ class RunLog:
         self.closed = True
 
 
-def plot_run(ticks: list[dict], path: str | os.PathLike, title: str = "") -> pathlib.Path | None:
-    """d2 and the three action components against time (paper Fig. 12), PNG."""
+def plot_run(ticks: list[dict], path: str | os.PathLike, title: str = "",
+             final_d2: float | None = None) -> pathlib.Path | None:
+    """d2 and the three action components against time (paper Fig. 12), PNG. Each tick logs
+    d2 *before* its action; ``final_d2`` (m, the distance the loop stopped on, after the last
+    action) is drawn as the last point, so the curve ends where the title's figure says."""
     if not ticks:
         return None
     import matplotlib
@@ -313,7 +316,13 @@ def plot_run(ticks: list[dict], path: str | os.PathLike, title: str = "") -> pat
     d2 = np.array([r["d2"] for r in ticks])
     a = np.array([r["action"] for r in ticks])
     fig, ax = plt.subplots(4, 1, figsize=(6, 8), sharex=True)
-    ax[0].plot(t, d2, color="k")
+    t_d2 = t
+    if final_d2 is not None and len(t):
+        dt = float(t[1] - t[0]) if len(t) > 1 else 0.05
+        t_d2, d2 = np.append(t, t[-1] + dt), np.append(d2, final_d2)
+        ax[0].plot(t_d2[-1], d2[-1], "o", color="k", label=f"final {final_d2 * 100:.1f} cm")
+        ax[0].legend(loc="upper right")
+    ax[0].plot(t_d2, d2, color="k")
     ax[0].set_ylabel("d2 (m)")
     for i, name in enumerate(("dx", "dy", "dtheta")):
         ax[i + 1].plot(t, a[:, i])
