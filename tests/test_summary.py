@@ -21,6 +21,7 @@ def test_time_to_threshold_is_the_first_hit(tmp_path):
     assert s.steps_to_threshold == 5120 and s.wall_to_threshold_s == 20.0
     assert s.grad_steps_to_threshold == 5120 // 256 * 32
     assert s.final_success == 1.0 and s.mean_sps == 100.0
+    assert s.min_after_threshold == 0.9 and s.trained_past_threshold == 2.0  # 10240 / 5120
 
 
 def test_a_run_that_never_reaches_it_reports_none(tmp_path):

@@ -7,7 +7,8 @@ threshold (environment steps, gradient steps, wall-clock seconds since the run s
 compilation included); mean training steps/s; peak device memory. With several runs it adds
 the mean and the spread (min-max) of the final success and of the time to the threshold over
 the runs that reached it. Times come from ``metrics.jsonl`` (``wall_s``); gradient steps are
-computed as env steps / envs x updates per step, as Brax SAC takes them.
+the learner's own count where logged (pushjax learner), else env steps / envs x updates per step
+(Brax SAC). Stability: the lowest success after the first hit and how far the run went past it.
 For a resumed run, ``wall_s`` (and so the wall-clock here) counts from the resume.
 """
 from __future__ import annotations
@@ -37,6 +38,10 @@ class RunSummary:
     wall_to_threshold_s: float | None
     mean_sps: float
     peak_mem_gb: float | None
+    # Stability (issue 14): the lowest success of the evaluations after the first hit, and how
+    # far the run went on (last env steps / env steps at the hit; the target asks for >= 3).
+    min_after_threshold: float | None = None
+    trained_past_threshold: float | None = None
 
 
 def summarize(run_dir: str | pathlib.Path, threshold: float = 0.95) -> RunSummary:
@@ -55,15 +60,20 @@ def summarize(run_dir: str | pathlib.Path, threshold: float = 0.95) -> RunSummar
     sps = [r["sps"] for r in recs if isinstance(r.get("sps"), (int, float)) and math.isfinite(r["sps"])]
     mem = [r["peak_device_mem_gb"] for r in recs if "peak_device_mem_gb" in r]
     grad = None
-    if hit is not None and envs:
+    if hit is not None and "grad_steps" in hit:  # the pushjax learner logs its own count
+        grad = int(hit["grad_steps"])
+    elif hit is not None and envs:
         grad = int(hit["env_steps"] // envs * upd)
+    later = [r["success_rate"] for r in recs if hit is not None and r["epoch"] > hit["epoch"]]
+    past = recs[-1]["env_steps"] / hit["env_steps"] if hit is not None and hit["env_steps"] else None
     return RunSummary(
         name=run_dir.name, device=str(meta.get("device_kind", "?")), num_envs=envs, updates_per_step=upd,
         final_success=recs[-1]["success_rate"], best_success=max(r["success_rate"] for r in recs),
         epochs=recs[-1]["epoch"], env_steps=recs[-1]["env_steps"],
         steps_to_threshold=None if hit is None else int(hit["env_steps"]), grad_steps_to_threshold=grad,
         wall_to_threshold_s=None if hit is None else float(hit["wall_s"]),
-        mean_sps=sum(sps) / len(sps) if sps else float("nan"), peak_mem_gb=max(mem) if mem else None)
+        mean_sps=sum(sps) / len(sps) if sps else float("nan"), peak_mem_gb=max(mem) if mem else None,
+        min_after_threshold=min(later) if later else None, trained_past_threshold=past)
 
 
 def _fmt(v, spec: str) -> str:
@@ -73,12 +83,13 @@ def _fmt(v, spec: str) -> str:
 def table(summaries: list[RunSummary], threshold: float) -> str:
     pct = f"{threshold:.0%}"
     lines = [f"| run | device | envs x updates | final success | best | env steps to {pct} | grad steps to {pct} "
-             f"| wall to {pct} (s) | steps/s | peak mem (GB) |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             f"| wall to {pct} (s) | min success after | trained past it | steps/s | peak mem (GB) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for s in summaries:
         lines.append(f"| {s.name} | {s.device} | {s.num_envs} x {s.updates_per_step} | {s.final_success:.2f} "
                      f"| {s.best_success:.2f} | {_fmt(s.steps_to_threshold, ',')} | {_fmt(s.grad_steps_to_threshold, ',')} "
-                     f"| {_fmt(s.wall_to_threshold_s, '.0f')} | {s.mean_sps:,.0f} | {_fmt(s.peak_mem_gb, '.2f')} |")
+                     f"| {_fmt(s.wall_to_threshold_s, '.0f')} | {_fmt(s.min_after_threshold, '.2f')} "
+                     f"| {_fmt(s.trained_past_threshold, '.1f')}x | {s.mean_sps:,.0f} | {_fmt(s.peak_mem_gb, '.2f')} |")
     if len(summaries) > 1:
         fin = [s.final_success for s in summaries]
         hits = [s.wall_to_threshold_s for s in summaries if s.wall_to_threshold_s is not None]
