@@ -34,26 +34,7 @@ from typing import Callable
 
 PROCESS_START = time.time()  # metrics' wall_s counts from here: imports, model load, compile, training
 
-DEFAULT_PRESET = "fast"
-PRESETS = {
-    # The paper (section 3.4, the SpinningUp SAC defaults): batch 100, lr 1e-3, buffer 1e6,
-    # discount 0.99, polyak 0.995, alpha 0.2 fixed, Eq. 6 unshaped, 3M steps, and SpinningUp's
-    # one gradient update per environment step (UTD 1): with 64 envs, 64 updates per vectorized step.
-    "paper": dict(grad_updates_per_step="num_envs"),
-    # GPU: the settings that learned on the CPU (256 envs x 32 updates per step, UTD 1/8, 128x128
-    # networks; BENCHMARKS.md), which on the GPU are bound by latency, not by the batch.
-    # success_bonus, progress shaping: Eq. 6 pays ~0 for leaning on the object, as much as for
-    # pushing it, so nothing but the rare success tells the learner to move it; see README.
-    # critic_layer_norm (since 2026-12-15, the arm that tracks): on the new arm seed 0 without it
-    # stayed at 0 % for 641k steps, with it reached 100 % at 322k (CPU, BENCHMARKS.md); on the
-    # old arm it reached >= 95 % sooner in 3 of 3 seeds and removed the collapse to 0.
-    "fast": dict(num_envs=256, total_steps=600_000, epochs=15, batch_size=256, grad_updates_per_step=32,
-                 learning_rate=1e-3, min_replay_size=4096, hidden_sizes=(128, 128), success_bonus=50.0,
-                 progress_shaping_per_m=30.0, critic_layer_norm=True),
-    # CPU: finishes in a few minutes on 2 cores (Warp backend); proves the pipeline, not the result.
-    "smoke": dict(num_envs=16, total_steps=4_000, epochs=2, eval_episodes=8, batch_size=64,
-                  grad_updates_per_step=1, min_replay_size=256, hidden_sizes=(64, 64)),
-}
+from pushjax.training.presets import DEFAULT_PRESET, PRESETS, UTD_ONE  # noqa: E402  (config only: no JAX)
 
 
 def _alpha(text: str):
@@ -169,52 +150,45 @@ def parser() -> argparse.ArgumentParser:
 
 
 def build_config(args):
-    from pushjax.config import EnvConfig, SACConfig, TaskConfig, TrainConfig  # noqa: PLC0415
+    """The TrainConfig of a command line: the preset (``pushjax.training.presets``) with every
+    option given replacing its field."""
+    from pushjax.config import EnvConfig  # noqa: PLC0415
 
-    preset = PRESETS[args.preset or DEFAULT_PRESET]
-    pick = lambda cli, key, default: cli if cli is not None else preset.get(key, default)  # noqa: E731
-    sac_d, cfg_d, task_d = SACConfig(), TrainConfig(), TaskConfig()
-    alpha = {None: sac_d.alpha, "auto": None}.get(args.alpha, args.alpha)
-    num_envs = pick(args.num_envs, "num_envs", cfg_d.num_envs)
-    updates = pick(args.grad_updates_per_step, "grad_updates_per_step", sac_d.grad_updates_per_step)
-    if updates == "num_envs":  # UTD 1: one update per environment step
-        updates = num_envs
-    sac = SACConfig(
-        batch_size=pick(args.batch_size, "batch_size", sac_d.batch_size),
-        learning_rate=pick(args.learning_rate, "learning_rate", sac_d.learning_rate),
-        replay_buffer_size=pick(args.buffer_size, "replay_buffer_size", sac_d.replay_buffer_size),
-        discount=pick(args.discount, "discount", sac_d.discount),
-        tau=pick(args.tau, "tau", sac_d.tau),
-        alpha=alpha,
-        grad_updates_per_step=updates,
-        hidden_sizes=pick(args.hidden, "hidden_sizes", sac_d.hidden_sizes),
-        min_replay_size=pick(args.min_replay, "min_replay_size", sac_d.min_replay_size),
-        critic_layer_norm=pick(args.critic_layer_norm, "critic_layer_norm", sac_d.critic_layer_norm),
-        alpha_init=pick(args.alpha_init, "alpha_init", sac_d.alpha_init),
-        target_entropy=pick(args.target_entropy, "target_entropy", sac_d.target_entropy),
-        weight_decay=pick(args.weight_decay, "weight_decay", sac_d.weight_decay),
-    )
+    name = args.preset or DEFAULT_PRESET
+    base = PRESETS[name]
+    pick = lambda cli, default: cli if cli is not None else default  # noqa: E731
+    sac_b, task_b = base.sac, base.env.task
+    alpha = {None: sac_b.alpha, "auto": None}.get(args.alpha, args.alpha)
+    num_envs = pick(args.num_envs, base.num_envs)
+    updates = args.grad_updates_per_step
+    if updates is None:
+        updates = num_envs if name in UTD_ONE else sac_b.grad_updates_per_step
+    sac = dataclasses.replace(
+        sac_b, batch_size=pick(args.batch_size, sac_b.batch_size),
+        learning_rate=pick(args.learning_rate, sac_b.learning_rate),
+        replay_buffer_size=pick(args.buffer_size, sac_b.replay_buffer_size),
+        discount=pick(args.discount, sac_b.discount), tau=pick(args.tau, sac_b.tau), alpha=alpha,
+        grad_updates_per_step=updates, hidden_sizes=pick(args.hidden, sac_b.hidden_sizes),
+        min_replay_size=pick(args.min_replay, sac_b.min_replay_size),
+        critic_layer_norm=pick(args.critic_layer_norm, sac_b.critic_layer_norm),
+        alpha_init=pick(args.alpha_init, sac_b.alpha_init),
+        target_entropy=pick(args.target_entropy, sac_b.target_entropy),
+        weight_decay=pick(args.weight_decay, sac_b.weight_decay))
     task = dataclasses.replace(
-        task_d, reward=args.reward,
-        failure_penalty=pick(args.failure_penalty, "failure_penalty", task_d.failure_penalty),
-        success_bonus=pick(args.success_bonus, "success_bonus", task_d.success_bonus),
-        progress_shaping_per_m=pick(args.progress_shaping, "progress_shaping_per_m", task_d.progress_shaping_per_m),
-        shaping_discount=sac.discount,
-        max_steps=pick(args.max_steps, "max_steps", task_d.max_steps),
-        randomize_target=pick(args.randomize_target, "randomize_target", task_d.randomize_target))
-    env = EnvConfig(object_name=args.object, impl=args.impl, task=task, object_family=args.object_family,
-                    family_count=args.family_count or EnvConfig().family_count)
-    return TrainConfig(
-        env=env, sac=sac,
-        num_envs=num_envs,
-        total_steps=pick(args.total_steps, "total_steps", cfg_d.total_steps),
-        epochs=pick(args.epochs, "epochs", cfg_d.epochs),
-        eval_episodes=pick(args.eval_episodes, "eval_episodes", cfg_d.eval_episodes),
-        seed=args.seed, devices=args.devices,
-        algo=pick(args.algo, "algo", cfg_d.algo),
-        steps_per_call=pick(args.steps_per_call, "steps_per_call", cfg_d.steps_per_call),
-        save_replay_buffer=pick(args.save_replay_buffer, "save_replay_buffer", cfg_d.save_replay_buffer),
-    )
+        task_b, reward=args.reward, failure_penalty=pick(args.failure_penalty, task_b.failure_penalty),
+        success_bonus=pick(args.success_bonus, task_b.success_bonus),
+        progress_shaping_per_m=pick(args.progress_shaping, task_b.progress_shaping_per_m),
+        shaping_discount=sac.discount, max_steps=pick(args.max_steps, task_b.max_steps),
+        randomize_target=pick(args.randomize_target, task_b.randomize_target))
+    env = dataclasses.replace(base.env, object_name=args.object, impl=args.impl, task=task,
+                              object_family=args.object_family,
+                              family_count=pick(args.family_count, EnvConfig().family_count))
+    return dataclasses.replace(
+        base, env=env, sac=sac, num_envs=num_envs, total_steps=pick(args.total_steps, base.total_steps),
+        epochs=pick(args.epochs, base.epochs), eval_episodes=pick(args.eval_episodes, base.eval_episodes),
+        seed=args.seed, devices=args.devices, algo=pick(args.algo, base.algo),
+        steps_per_call=pick(args.steps_per_call, base.steps_per_call),
+        save_replay_buffer=pick(args.save_replay_buffer, base.save_replay_buffer))
 
 
 def extend_for_resume(cfg, args):
