@@ -40,6 +40,21 @@ def _axis_angle(axis, angle):
 MAX_STEP_RAD = 0.2  # largest joint change per iteration: keeps big corrections stable
 
 
+def dls_update(J, err, q, q_home, damping, posture_gain, q_lower, q_upper, xp, max_step_rad=MAX_STEP_RAD):
+    """One damped-least-squares IK iteration, for numpy and jax.numpy (``xp``): the joint
+    positions (7,) after the step ``J^+ err`` (``J^+ = J^T (J J^T + damping^2 I)^-1``) plus the
+    posture pull ``posture_gain (q_home - q)`` projected into the null space (``(I - J^+ J)``),
+    scaled so no joint moves more than ``max_step_rad``, clipped to the joint limits.
+    ``J``: (6, 7) Jacobian (linear rows m/rad, angular rad/rad); ``err``: (6,) target minus
+    current (position m, rotation vector rad). The simulation's IK (``PandaKinematics.solve``)
+    and the robot controller's converged solve (``pushjax.real.controller``) both step with it."""
+    y = xp.linalg.solve(J @ J.T + damping ** 2 * xp.eye(6), xp.concatenate([err[:, None], J], axis=1))
+    pull = posture_gain * (q_home - q)
+    dq = J.T @ y[:, 0] + pull - J.T @ (y[:, 1:] @ pull)
+    dq = dq * xp.minimum(1.0, max_step_rad / (xp.max(xp.abs(dq)) + 1e-12))
+    return xp.clip(q + dq, q_lower, q_upper)
+
+
 class IKError(PushjaxError, RuntimeError):
     """The model has no kinematic chain the IK understands."""
 
@@ -127,13 +142,9 @@ class PandaKinematics:
         ``target_yaw`` (world yaw, rad), starting from ``q0``. Fixed iteration count (jit)."""
         target_R = down_rotation(target_yaw, jnp)
         def body(_, q):
-            r = self._residual(q, target_p, target_R)
+            r = self._residual(q, target_p, target_R)          # current minus target
             J = jax.jacfwd(self._residual)(q, target_p, target_R)
-            J_pinv = J.T @ jnp.linalg.solve(J @ J.T + damping ** 2 * jnp.eye(6), jnp.eye(6))
-            null = jnp.eye(7) - J_pinv @ J
-            dq = -J_pinv @ r + null @ (posture_gain * (q_home - q))
-            dq = dq * jnp.minimum(1.0, MAX_STEP_RAD / (jnp.max(jnp.abs(dq)) + 1e-12))
-            return jnp.clip(q + dq, self.q_lower, self.q_upper)
+            return dls_update(J, -r, q, q_home, damping, posture_gain, self.q_lower, self.q_upper, jnp)
 
         return jax.lax.fori_loop(0, iterations, body, q0)
 

@@ -55,6 +55,7 @@ from pushjax.contact import no_contact
 from pushjax import franka
 from pushjax.errors import PushjaxError, first_line
 from pushjax.geometry import down_rotation, rotation_angle, yaw_of
+from pushjax.ik import dls_update
 from pushjax.scene import ARM_JOINTS, PUSHER_SITE
 from pushjax.servo import FRANKA_MAX_JOINT_ACC, FRANKA_MAX_JOINT_VEL  # rad/s, rad/s^2 (datasheet)
 
@@ -399,8 +400,8 @@ class CartesianController:
 
     def _dls(self, q_seed, target_p, target_R, posture_gain: float, max_iterations: int, tol_m: float,
              tol_rad: float, settle_rad: float = math.inf) -> tuple[np.ndarray, float, float]:
-        """Damped least squares with the posture pull in the null space (``pushjax.ik``'s
-        update), clipped to the joint limits: (joint positions (7,) rad, position error m,
+        """Damped least squares with the posture pull in the null space (``pushjax.ik.dls_update``,
+        the simulation's update), clipped to the joint limits: (joint positions (7,) rad, position error m,
         rotation error rad) of the last iterate.
 
         Stops when the pose is within ``tol_m``/``tol_rad`` and an iteration moves the joints
@@ -418,13 +419,8 @@ class CartesianController:
             history.append(e_p + IK_LEVER_M * e_r)
             if not at_pose and k >= IK_STALL_WINDOW and history[-1] > IK_STALL_RATIO * history[-1 - IK_STALL_WINDOW]:
                 break
-            y = np.linalg.solve(J @ J.T + IK_DAMPING ** 2 * np.eye(6), np.column_stack([r, J]))
-            dq = J.T @ y[:, 0]
-            if posture_gain > 0:
-                pull = posture_gain * (self.q_home - q)
-                dq += pull - J.T @ (y[:, 1:] @ pull)
-            dq *= min(1.0, IK_MAX_STEP_RAD / (float(np.max(np.abs(dq))) + 1e-12))
-            q_new = np.clip(q + dq, self.q_lower, self.q_upper)
+            q_new = dls_update(J, r, q, self.q_home, IK_DAMPING, posture_gain, self.q_lower, self.q_upper, np,
+                               max_step_rad=IK_MAX_STEP_RAD)
             if at_pose and float(np.max(np.abs(q_new - q))) < settle_rad:
                 break                           # settled: return q, whose errors these are
             q = q_new
