@@ -48,9 +48,9 @@ def dls_update(J, err, q, q_home, damping, posture_gain, q_lower, q_upper, xp, m
     ``J``: (6, 7) Jacobian (linear rows m/rad, angular rad/rad); ``err``: (6,) target minus
     current (position m, rotation vector rad). The simulation's IK (``PandaKinematics.solve``)
     and the robot controller's converged solve (``pushjax.real.controller``) both step with it."""
-    y = xp.linalg.solve(J @ J.T + damping ** 2 * xp.eye(6), xp.concatenate([err[:, None], J], axis=1))
-    pull = posture_gain * (q_home - q)
-    dq = J.T @ y[:, 0] + pull - J.T @ (y[:, 1:] @ pull)
+    J_pinv = J.T @ xp.linalg.solve(J @ J.T + damping ** 2 * xp.eye(6), xp.eye(6))
+    null = xp.eye(7) - J_pinv @ J
+    dq = J_pinv @ err + null @ (posture_gain * (q_home - q))
     dq = dq * xp.minimum(1.0, max_step_rad / (xp.max(xp.abs(dq)) + 1e-12))
     return xp.clip(q + dq, q_lower, q_upper)
 
