@@ -117,7 +117,7 @@ class _CountingEnv:
         from brax.envs.base import State
         z = jnp.zeros(())
         info = {"rng": rng, "target": jnp.zeros(2), "mass": z, "friction": z, "servo_pos": jnp.zeros(7),
-                "servo_vel": jnp.zeros(7), "steps": z}
+                "servo_vel": jnp.zeros(7), "slot": jnp.zeros((), jnp.int32), "steps": z}
         return State(pipeline_state=jnp.zeros(1), obs=jnp.zeros(1), reward=z, done=z, metrics={}, info=info)
 
     def step(self, state, action):
