@@ -70,6 +70,10 @@ def bench_mjx(n_envs: list[int], impl: str, reps: int, breakdown_at: int, varian
         row = dict(envs=n, impl=impl, control_steps_per_s=n / dt, ms_per_control_step=dt * 1e3,
                    compile_s=compile_s, device=str(jax.devices()[0].device_kind), variant=variant,
                    substeps=env.core.substeps, xla_flags=os.environ.get("XLA_FLAGS", ""))
+        if impl == "warp":
+            import pushjax.mjx_env as me
+            row.update(naconmax_per_world=me.WARP_NACONMAX, njmax=me.WARP_NJMAX,
+                       graph_mode=me.WARP_GRAPH_MODE or "default")
         print(json.dumps(row), flush=True)  # before the breakdown, which compiles more
         rows.append(row)
         if n != breakdown_at:
@@ -131,8 +135,17 @@ def main() -> int:
     p.add_argument("--variants", nargs="+", default=["shipped"], choices=sorted(VARIANTS),
                    help="physics variants from bench/physics_variants.py (shipped = mjcf/arena.xml); "
                         "each is timed at every --envs size")
+    p.add_argument("--warp-naconmax", type=int, help="Warp contact slots per world (default: pushjax.mjx_env)")
+    p.add_argument("--warp-njmax", type=int, help="Warp constraint rows per world (default: pushjax.mjx_env)")
+    p.add_argument("--warp-graph-mode", choices=("NONE", "JAX", "WARP", "WARP_STAGED", "WARP_STAGED_EX"),
+                   help="CUDA graph capture mode of MJX-Warp (default: MJX's, WARP on a GPU)")
     p.add_argument("--json", help="write the rows here")
     a = p.parse_args()
+    from pushjax import mjx_env
+    for name, value in (("WARP_NACONMAX", a.warp_naconmax), ("WARP_NJMAX", a.warp_njmax),
+                        ("WARP_GRAPH_MODE", a.warp_graph_mode)):
+        if value is not None:
+            setattr(mjx_env, name, value)
     if a.cpu_mujoco:
         rows = [bench_cpu_mujoco(2000)]
     else:

@@ -8,7 +8,7 @@
 # once the first has compiled (start it with a DELAY).
 set -u
 mkdir -p /tmp/runs
-export JAX_COMPILATION_CACHE_DIR=/tmp/jaxcache JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS=1
+export JAX_COMPILATION_CACHE_DIR=${JAXCACHE:-/tmp/jaxcache} JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS=1
 OUT=${OUT:-/tmp/out}; mkdir -p "$OUT"
 summary() {
   name=$1
@@ -22,6 +22,13 @@ except OSError:
 for line in lines:
     r = json.loads(line)
     print(f"  epoch {r['epoch']:>3} steps {r['env_steps']:>9} wall {r['wall_s']:>7.1f}s sps {r['sps']:>9.0f} success {r['success_rate']:.2f} return {r['mean_return']:.1f} final_d2 {r['final_distance_m']:.3f}")
+rs = [json.loads(line) for line in lines]
+hit = next((i for i, r in enumerate(rs) if r["success_rate"] >= 0.95), None)
+if hit is not None:
+    after = [r["success_rate"] for r in rs[hit:]]
+    print(f"  >=0.95 first at {rs[hit]['wall_s']:.1f}s / {rs[hit]['env_steps']} steps; min after {min(after):.2f} over {len(after)} evals")
+else:
+    print("  never >= 0.95")
 PY
 }
 ( while true; do nvidia-smi --query-gpu=utilization.gpu,memory.used --format=csv,noheader >> $OUT/smi.log 2>/dev/null; sleep 10; done ) &

@@ -109,6 +109,13 @@ class TaskConfig:
     # object scores as well as pushing it). k in reward per metre; gamma must be SAC's discount.
     progress_shaping_per_m: float = 0.0
     shaping_discount: float = 0.99
+    # Floor of Eq. 6's contact branch (our addition, off by default: None = the paper). On shapes
+    # with a long lever arm (L shapes, an offset CoM) -theta - 30*d3 is -1.5 to -4 per step
+    # for a clumsy first touch, worse than hovering beside the object (exp(-d1) - 2 >= -1.3), so
+    # a learner on a family of shapes learns to avoid contact. A floor of -1 (the reach
+    # branch's best value) makes touching never worse than hovering; the clipped amount is
+    # logged as the ``contact_floor`` term.
+    contact_reward_floor: float | None = None
     # Contact decoding: a sensor slot counts as touching above this normal force, N.
     contact_force_threshold_n: float = 1e-3
     # The simulated arm's joint motion generator (pushjax.servo): per physics substep the

@@ -41,6 +41,9 @@ WARP_NJMAX = 128     # constraint rows per world
 EPISODE_INFO_KEYS = ("rng", "target", "mass", "friction", "servo_pos", "servo_vel", "slot")
 # A family scene's parked objects rest on the table: each adds contacts and constraint rows.
 WARP_NACONMAX_PER_PARKED, WARP_NJMAX_PER_PARKED = 12, 48
+# CUDA graph capture of MJX-Warp's kernels (a warp.JaxCallableGraphMode name: NONE, JAX, WARP, ...);
+# None keeps MJX's default (WARP on a GPU, JAX on the CPU). bench/bench_env.py --warp-graph-mode.
+WARP_GRAPH_MODE: str | None = None
 
 
 def warp_available() -> bool:
@@ -119,7 +122,11 @@ class PushEnv(Env):
             quiet_warp()
         m = self.core.scene.model
         self._mj_model = m
-        self.mx = mjx.put_model(m, impl=self.impl)
+        extra = {}
+        if self.impl == "warp" and WARP_GRAPH_MODE is not None:
+            import warp
+            extra["graph_mode"] = getattr(warp.JaxCallableGraphMode, WARP_GRAPH_MODE)
+        self.mx = mjx.put_model(m, impl=self.impl, **extra)
         if self.impl == "warp":
             self.mx = _quiet_solver_warnings(self.mx)
         self._nominal = randomization.nominal_fields(self.mx)

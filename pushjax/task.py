@@ -108,15 +108,21 @@ def contact_reward_terms(view: TaskView, prev_view: TaskView, geom: ContactGeome
 
     The paper writes d3 in the no-contact branch, where the lever arm is undefined; we use
     the pusher-object distance d1 (m), which draws the pusher to the object as intended.
+    With ``task.contact_reward_floor`` set, the contact branch is raised to at least that value
+    (the raise is the ``contact_floor`` term, so the paper's two terms stay as they are).
     """
     d1 = xp.linalg.norm(view.object_xy - view.pusher_xy)
     c = geom.in_contact
     zero = xp.zeros(())
-    return {
+    terms = {
         "push_angle": xp.where(c, -geom.theta, zero),
         "push_lever": xp.where(c, -task.contact_lambda * geom.d3, zero),
         "reach": xp.where(c, zero, xp.exp(-d1) - 2.0),
     }
+    if task.contact_reward_floor is not None:
+        raw = terms["push_angle"] + terms["push_lever"]
+        terms["contact_floor"] = xp.where(c, xp.maximum(task.contact_reward_floor - raw, zero), zero)
+    return terms
 
 
 BASELINE_PROGRESS_EPS_M = 1e-4  # d2 must shrink by 0.1 mm to count: ignores resting jitter

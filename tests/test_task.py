@@ -163,3 +163,20 @@ def test_shaping_discount_must_match_sac():
     task_cfg = TaskConfig(progress_shaping_per_m=30.0, shaping_discount=0.9)
     with pytest.raises(ConfigError, match="discount"):
         TrainConfig(env=EnvConfig(task=task_cfg), sac=SACConfig(discount=0.99)).validate()
+
+
+@pytest.mark.parametrize("offset,expect", [(0.0, 0.0), (0.02, -0.6), (0.05, -1.0)])
+def test_contact_floor_raises_only_bad_contacts(offset, expect):
+    """A floor of -1 lifts a long-lever push (-30 * 5 cm = -1.5) to -1 and leaves better ones."""
+    cfg = TaskConfig(contact_reward_floor=-1.0)
+    v = view((0.5 + offset, 0.19), (0.5, 0.15), reading=sensor_reading((0.5 + offset, 0.175), (0.0, -1.0)))
+    r = task.contact_reward_terms(v, v, task.contact_geometry(v, cfg, np), cfg, np)
+    assert sum(r.values()) == pytest.approx(expect, abs=1e-6)
+    assert r["push_lever"] == pytest.approx(-30 * offset, abs=1e-6)
+
+
+def test_contact_floor_leaves_the_reach_branch():
+    cfg = TaskConfig(contact_reward_floor=-1.0)
+    v = view((0.5, 0.3), (0.5, 0.15))
+    r = task.contact_reward_terms(v, v, task.contact_geometry(v, cfg, np), cfg, np)
+    assert r["contact_floor"] == 0 and sum(r.values()) == pytest.approx(math.exp(-0.15) - 2)

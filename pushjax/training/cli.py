@@ -131,6 +131,9 @@ def parser() -> argparse.ArgumentParser:
     t.add_argument("--progress-shaping", type=float, metavar="K",
                    help="potential-based progress term K*(d2_prev - gamma*d2), reward per metre "
                         "(paper: none, 0; fast preset: 30). Leaves the optimal policy unchanged")
+    t.add_argument("--contact-floor", type=float, metavar="R",
+                   help="lowest reward of Eq. 6's contact branch (paper: none; -1 makes touching never "
+                        "worse than hovering, for families of shapes with long lever arms)")
     t.add_argument("--success-bonus", type=float,
                    help="reward on the step that reaches the target (paper: none, 0; fast preset: see README)")
     t.add_argument("--randomize-target", action="store_true", default=None,
@@ -177,6 +180,7 @@ def build_config(args):
     task = dataclasses.replace(
         task_b, reward=args.reward, failure_penalty=pick(args.failure_penalty, task_b.failure_penalty),
         success_bonus=pick(args.success_bonus, task_b.success_bonus),
+        contact_reward_floor=pick(args.contact_floor, task_b.contact_reward_floor),
         progress_shaping_per_m=pick(args.progress_shaping, task_b.progress_shaping_per_m),
         shaping_discount=sac.discount, max_steps=pick(args.max_steps, task_b.max_steps),
         randomize_target=pick(args.randomize_target, task_b.randomize_target))
