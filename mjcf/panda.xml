@@ -123,4 +123,9 @@
     <position class="wrist" name="actuator6" joint="joint6" kp="1000" kv="27" ctrlrange="-0.0175 3.7525"/>
     <position class="wrist" name="actuator7" joint="joint7" kp="843" kv="19"/>
   </actuator>
+  <!-- Franka's ready pose (its examples' start), rad, joint1..7: pushjax.franka.READY_Q reads it. -->
+  <keyframe>
+    <key name="ready" qpos="0 -0.7853981633974483 0 -2.356194490192345 0 1.5707963267948966 0.7853981633974483"
+         ctrl="0 -0.7853981633974483 0 -2.356194490192345 0 1.5707963267948966 0.7853981633974483"/>
+  </keyframe>
 </mujoco>

@@ -198,7 +198,7 @@ def test_eval_takes_a_run_directory_and_uses_its_best_checkpoint(dummy_checkpoin
 
 
 def test_a_run_without_best_falls_back_to_final_then_last(dummy_checkpoint, tmp_path, capsys):
-    from pushjax.evaluation.cli import resolve_checkpoint
+    from pushjax.cli_args import resolve_checkpoint
 
     run = _run_dir(dummy_checkpoint, tmp_path, ("final", "last"))
     assert resolve_checkpoint(str(run)) == str(run / "final")

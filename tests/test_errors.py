@@ -7,7 +7,7 @@ from pushjax.errors import PushjaxError, first_line
 
 ERRORS = [("pushjax.config", "ConfigError", ValueError), ("pushjax.scene", "ObjectFileError", ValueError),
           ("pushjax.training.checkpoint", "CheckpointError", RuntimeError),
-          ("pushjax.evaluation.cli", "UsageError", ValueError), ("pushjax.evaluation.video", "VideoError", RuntimeError),
+          ("pushjax.cli_args", "UsageError", ValueError), ("pushjax.evaluation.video", "VideoError", RuntimeError),
           ("pushjax.real.perception", "PerceptionError", RuntimeError),
           ("pushjax.real.controller", "ControllerError", RuntimeError), ("pushjax.real.robot", "RobotError", RuntimeError),
           ("pushjax.real.handeye", "CalibrationError", RuntimeError),

@@ -65,3 +65,14 @@ def test_user_object_file_is_accepted(tmp_path):
     path = _write(tmp_path, '<body name="object"><geom name="b" type="box" size=".03 .02 .02" mass=".3"/></body>')
     scene = build_scene(path)
     assert scene.object_name == "obj" and scene.model.body("object").jntnum == 1
+
+
+def test_ready_pose_is_the_panda_keyframe_and_inside_the_joint_limits():
+    """READY_Q is read from mjcf/panda.xml's 'ready' keyframe (Franka's examples' pose)."""
+    import math
+
+    from pushjax import franka
+    m = mujoco.MjModel.from_xml_path(str(MJCF_DIR / "panda.xml"))
+    assert franka.READY_Q == tuple(m.key("ready").qpos[:7])
+    assert franka.READY_Q == pytest.approx((0, -math.pi / 4, 0, -3 * math.pi / 4, 0, math.pi / 2, math.pi / 4))
+    assert all(lo < q < hi for q, lo, hi in zip(franka.READY_Q, franka.FRANKA_Q_LOWER, franka.FRANKA_Q_UPPER))

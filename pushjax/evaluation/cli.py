@@ -15,21 +15,12 @@ import sys
 import time
 from dataclasses import dataclass
 
-from pushjax.errors import PushjaxError
 from pushjax.atomic import atomic_write_json
+from pushjax.cli_args import (EXIT_INTERRUPTED, EXIT_USAGE, RUN_SUBDIRS, Parser, UsageError, add_checkpoint,
+                              add_out, add_seed, resolve_checkpoint)
 from pushjax.config import BUILTIN_OBJECTS, TRAINING_OBJECT, UNSEEN_OBJECTS
 
-EXIT_USAGE = 2
 PROG = "eval.py"
-
-
-class UsageError(PushjaxError, ValueError):
-    """Bad command-line input; the message is printed as one line."""
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # one line instead of usage + message
-        self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see --help)\n")
 
 
 DESCRIPTION = f"""\
@@ -58,13 +49,10 @@ exit codes: 0 ok, 2 bad input (one-line message on stderr)."""
 
 
 def build_parser() -> argparse.ArgumentParser:
-    # allow_abbrev=False: a misspelt option (--episode) is an error, never another option.
-    p = _Parser(prog=PROG, description=DESCRIPTION, epilog=EPILOG,
-                formatter_class=argparse.RawDescriptionHelpFormatter, allow_abbrev=False)
+    # Parser: no abbreviations (a misspelt --episode is an error, never --episodes), one-line errors.
+    p = Parser(prog=PROG, description=DESCRIPTION, epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     who = p.add_argument_group("policy (exactly one)")
-    who.add_argument("--checkpoint", metavar="DIR",
-                     help="checkpoint directory (pushjax.training.checkpoint), or a training run "
-                          "directory: its best/ checkpoint, else final/, else last/")
+    add_checkpoint(who)
     who.add_argument("--policy", choices=["scripted"], help="the scripted reference pusher")
     who.add_argument("--compare", nargs="+", metavar="CKPT",
                      help="several checkpoint or run directories and/or 'scripted', side by side "
@@ -84,7 +72,7 @@ def build_parser() -> argparse.ArgumentParser:
     what.add_argument("--friction-range", type=float, nargs=2, metavar=("LO", "HI"),
                       help="sliding friction range instead of Table 1's 0.5-1.0 (evaluation only)")
     what.add_argument("--episodes", type=int, default=50, metavar="N", help="episodes per object (default 50)")
-    what.add_argument("--seed", type=int, default=0, help="episode i uses fold_in(PRNGKey(seed), i) (default 0)")
+    add_seed(what, what="episode i uses fold_in(PRNGKey(seed), i)")
     sim = p.add_argument_group("simulator")
     sim.add_argument("--backend", choices=["mujoco", "mjx"], default="mujoco",
                      help="mujoco: C MuJoCo, one episode at a time (default); mjx: all episodes of an "
@@ -92,7 +80,7 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--impl", choices=["auto", "jax", "warp"], default="auto",
                      help="MJX physics implementation for --backend mjx (default auto: warp if installed)")
     out = p.add_argument_group("output")
-    out.add_argument("--out", metavar="DIR", help="figure directory (default runs/eval-<timestamp>)")
+    add_out(out, what="figure directory (default runs/eval-<timestamp>)")
     out.add_argument("--json", metavar="FILE", help="write the report as JSON (atomically, only on success)")
     out.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     out.add_argument("--video", metavar="FILE.mp4",
@@ -146,7 +134,7 @@ def main(argv: list[str] | None = None) -> int:
         return _fail(f"{exc.strerror or exc}: {exc.filename}" if getattr(exc, "filename", None) else _one_line(exc))
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted; nothing written", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
 
 
 def _one_line(exc: BaseException) -> str:
@@ -188,39 +176,6 @@ def _object_specs(args) -> list[ObjectSpec]:
     if not out:
         raise UsageError("no objects to evaluate")
     return out
-
-
-RUN_SUBDIRS = ("final", "best", "last")  # train.py's checkpoint directories inside a run
-# What --checkpoint RUN loads: the first of these a run directory holds, and what it is.
-RUN_PREFERENCE = (("best", "best evaluation"), ("final", "end of training"), ("last", "latest checkpoint"))
-
-
-def resolve_checkpoint(path: str) -> str:
-    """The checkpoint directory to load for ``path``: ``path`` itself when it is a checkpoint
-    (or not a directory at all: loading then says what is wrong), else, for a training run
-    directory, ``RUN/best``, ``RUN/final`` or ``RUN/last`` (the first that exists), announced
-    on stderr. Raises UsageError for a directory that is neither."""
-    from pushjax.training.checkpoint import META, read_meta
-
-    p = pathlib.Path(path)
-    if not p.is_dir() or (p / META).exists():
-        return path
-    for sub, what in RUN_PREFERENCE:
-        if (p / sub / META).is_file():
-            chosen = p / sub
-            print(f"using {chosen} ({what}: {_checkpoint_summary(read_meta(chosen))})", file=sys.stderr)
-            return str(chosen)
-    raise UsageError(f"{p} is neither a checkpoint (no {META}) nor a training run directory (no "
-                     f"{'/, '.join(s for s, _ in RUN_PREFERENCE)}/ checkpoint); pass RUN/final or RUN/best")
-
-
-def _checkpoint_summary(meta: dict) -> str:
-    """'success 0.84 at epoch 12, 240,000 env steps' from a checkpoint's metadata."""
-    rate = meta.get("success_rate")
-    success = f"success {rate:.2f}" if isinstance(rate, (int, float)) else "success rate not recorded"
-    steps = meta.get("env_steps")
-    steps = f"{steps:,}" if isinstance(steps, int) else "?"
-    return f"{success} at epoch {meta.get('epoch', '?')}, {steps} env steps"
 
 
 def method_name(checkpoint: str) -> str:

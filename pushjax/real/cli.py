@@ -66,6 +66,7 @@ from typing import Callable
 
 import numpy as np
 
+from pushjax.cli_args import Parser, UsageError, add_checkpoint, add_object, add_out, add_seed, resolve_checkpoint
 from pushjax.config import TaskConfig
 from pushjax.errors import PushjaxError
 
@@ -93,24 +94,26 @@ def _task_and_policy(checkpoint: str):
         task = TaskConfig()
         return task, load_policy("scripted", task)
     from pushjax.training import checkpoint as ckpt
+    checkpoint = resolve_checkpoint(checkpoint)  # a training run directory: its best/ (else final/, last/)
     c = ckpt.load(checkpoint)
     task = c.config.env.task
     return task, load_policy(checkpoint, task)
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="python -m pushjax.real", description=__doc__.split("\n\n")[0])
+    p = Parser(prog="python -m pushjax.real", description=__doc__.split("\n\n")[0])
     sub = p.add_subparsers(dest="command", required=True)
 
     def robot_args(sp):
-        sp.add_argument("--robot", choices=("sim", "franka"), default="sim")
+        sp.add_argument("--robot", choices=("sim", "franka"), default="sim",
+                        help="sim: the simulated Panda, camera and table (default); franka: a real Panda over FCI")
         sp.add_argument("--ip", default="172.16.0.2", help="Franka FCI IP (--robot franka)")
         sp.add_argument("--robot-xml", metavar="PATH",
                         help="robot MJCF for the controller and joint limits (default mjcf/panda.xml); "
                              "checked against Franka's kinematics")
-        sp.add_argument("--object", default="block", help="sim: object name or MJCF file")
-        sp.add_argument("--seed", type=int, default=0)
-        sp.add_argument("--latency-ticks", type=int, default=0, help="sim: command latency")
+        add_object(sp, what="sim: the object on the table")
+        add_seed(sp, what="sim: object pose, physics and sensor noise")
+        sp.add_argument("--latency-ticks", type=int, default=0, help="sim: command latency, control ticks (default 0)")
         sp.add_argument("--joint-noise", type=float, default=0.0, help="sim: joint reading noise std, rad")
         sp.add_argument("--velocity-scale", type=float, default=1.0, help="joint velocity cap, fraction of Franka's")
         sp.add_argument("--camera", default="0", help="franka: cv2.VideoCapture index or URL")
@@ -118,22 +121,26 @@ def _parser() -> argparse.ArgumentParser:
 
     c = sub.add_parser("calibrate", help="hand-eye calibration (eye-to-hand, tag on the hand)")
     robot_args(c)
-    c.add_argument("--poses", type=int, default=12)
-    c.add_argument("--out", required=True, help="calibration JSON to write")
+    c.add_argument("--poses", type=int, default=12, help="calibration poses of the hand (default 12)")
+    add_out(c, what="calibration JSON to write", required=True)
 
     r = sub.add_parser("run", help="run a policy")
     robot_args(r)
-    r.add_argument("--checkpoint", default="scripted", help="checkpoint directory, or 'scripted'")
+    add_checkpoint(r, default="scripted", scripted=True)
     r.add_argument("--calibration", help="calibration JSON (from 'calibrate')")
     r.add_argument("--perception", choices=("camera", "truth"), default="camera",
                    help="sim: object poses from rendered images (camera) or ground truth")
     r.add_argument("--object-tags", help="franka: JSON list of object tags (see pose_source.load_object_tags)")
-    r.add_argument("--out", default="runs/deploy", help="output directory (logs, plot; default runs/deploy)")
+    add_out(r, what="output directory (logs, plot; default runs/deploy)", default=pathlib.Path("runs/deploy"))
     r.add_argument("--overwrite", action="store_true", help="replace the run already in --out")
-    r.add_argument("--max-ticks", type=int, default=200)
-    r.add_argument("--target", type=float, nargs=2, metavar=("X", "Y"))
-    r.add_argument("--pose-timeout", type=float, default=0.25, help="s")
-    r.add_argument("--max-lost-frames", type=int, default=3)
+    r.add_argument("--max-ticks", type=int, default=200, help="stop after this many 20 Hz ticks (default 200 = 10 s)")
+    r.add_argument("--target", type=float, nargs=2, metavar=("X", "Y"),
+                   help="target of the object's centre, m, robot base frame (default: the checkpoint's task "
+                        "target); checked against the workspace")
+    r.add_argument("--pose-timeout", type=float, default=0.25,
+                   help="stop when no object pose arrived for this long, s (default 0.25)")
+    r.add_argument("--max-lost-frames", type=int, default=3,
+                   help="stop after this many frames in a row without the object's tag (default 3)")
     r.add_argument("--joint-limit-margin", type=float, default=JOINT_LIMIT_MARGIN_RAD,
                    help="rad: stop when a joint comes this close to its limit")
     r.add_argument("--fast", action="store_true", help="sim: run faster than real time")
@@ -416,7 +423,7 @@ def main(argv=None) -> int:
     from pushjax.training.checkpoint import CheckpointError
     try:
         return _calibrate(args) if args.command == "calibrate" else _run(args)
-    except (CliError, CalibrationError, CheckpointError, ControllerError, PerceptionError, RobotError,
+    except (CliError, UsageError, CalibrationError, CheckpointError, ControllerError, PerceptionError, RobotError,
             RobotModelError, RunConfigError, ObjectFileError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_ERROR

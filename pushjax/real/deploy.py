@@ -15,11 +15,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from pushjax import task as task_lib
+from pushjax.cli_args import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK  # noqa: F401 (re-exported)
+from pushjax.cli_args import EXIT_USAGE as EXIT_ERROR  # bad input or a refused start: 2, as train.py / eval.py
 from pushjax.config import TaskConfig
 from pushjax.errors import PushjaxError, first_line
-
-EXIT_OK, EXIT_FAILED, EXIT_ERROR = 0, 1, 2
-EXIT_INTERRUPTED = 130  # 128 + SIGINT, as train.py and eval.py
 
 
 # --- clock ---------------------------------------------------------------------------------

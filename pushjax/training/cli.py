@@ -34,6 +34,7 @@ from typing import Callable
 
 PROCESS_START = time.time()  # metrics' wall_s counts from here: imports, model load, compile, training
 
+from pushjax.cli_args import EXIT_INTERRUPTED, EXIT_USAGE, Parser, add_object, add_out, add_seed  # noqa: E402
 from pushjax.training.presets import DEFAULT_PRESET, PRESETS, UTD_ONE  # noqa: E402  (config only: no JAX)
 
 
@@ -69,25 +70,15 @@ def _sizes(text: str) -> tuple[int, ...]:
     return sizes
 
 
-EXIT_USAGE = 2
-EXIT_INTERRUPTED = 130  # 128 + SIGINT, what shells report for Ctrl-C
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # one line instead of usage + message
-        self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see --help)\n")
-
-
 def parser() -> argparse.ArgumentParser:
-    # allow_abbrev=False: a misspelt option (--num-env) is an error, never another option.
-    p = _Parser(prog="train.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter,
-                allow_abbrev=False)
+    # Parser: no abbreviations (a misspelt --num-env is an error, never --num-envs), one-line errors.
+    p = Parser(prog="train.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--preset", choices=sorted(PRESETS), default=None,
                    help="a bundle of settings: fast (the measured best recipe, default), paper (the paper's "
                         "settings, UTD 1), smoke (CPU, minutes)")
     p.add_argument("--reward", choices=("contact", "baseline"), default="contact",
                    help="contact: paper Eq. 6 (default); baseline: paper Eq. 7")
-    p.add_argument("--object", default="block", help="training object: a built-in name or an object .xml")
+    add_object(p, what="training object")
     p.add_argument("--object-family", metavar="NAME",
                    help="train on a family of procedural shapes instead (pushjax.shapes: train or eval), "
                         "one drawn per episode")
@@ -96,8 +87,8 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--total-steps", type=_positive_int, help="environment steps in all (default 3,000,000)")
     p.add_argument("--epochs", type=_positive_int, help="epochs; one evaluation after each (default 150)")
     p.add_argument("--eval-episodes", type=_positive_int, help="evaluation episodes per epoch (default 50)")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    p.add_argument("--out", type=pathlib.Path, help="run directory (default runs/<reward>-s<seed>-<time>)")
+    add_seed(p, what="networks, episodes and exploration")
+    add_out(p, what="run directory (default runs/<reward>-s<seed>-<time>)")
     p.add_argument("--resume", type=pathlib.Path, metavar="DIR",
                    help="continue the run in DIR from its last checkpoint (learner state restored); "
                         "only --total-steps / --epochs (to extend it) and --impl may change")

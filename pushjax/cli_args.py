@@ -1,0 +1,103 @@
+"""What every pushjax command line shares, so that an option means the same in each of them.
+
+* :class:`Parser`: no abbreviated options (``--num-env`` is an error, never ``--num-envs``) and a
+  one-line error that points to ``--help``, exit code 2.
+* Exit codes: 0 done, 1 ran but the task failed (deploy), 2 bad input, 130 interrupted (Ctrl-C).
+* The shared arguments: ``--checkpoint`` (a checkpoint or a training run directory),
+  ``--object`` (a built-in name or an object file), ``--seed``, ``--out``; each command adds them
+  with its own default and says in its help what the seed draws.
+* :func:`resolve_checkpoint`: a training run directory stands for its best checkpoint.
+
+Used by ``train.py`` (pushjax.training.cli), ``eval.py`` (pushjax.evaluation.cli) and
+``python -m pushjax.real`` (pushjax.real.cli).
+"""
+from __future__ import annotations
+
+import argparse
+import pathlib
+import sys
+
+from pushjax.errors import PushjaxError
+
+EXIT_OK = 0
+EXIT_FAILED = 1        # deploy: the run ended without reaching the target
+EXIT_USAGE = 2         # bad input: a one-line message on stderr
+EXIT_INTERRUPTED = 130  # 128 + SIGINT, what shells report for Ctrl-C
+
+
+class UsageError(PushjaxError, ValueError):
+    """Bad command-line input; the message is printed as one line."""
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse without abbreviations, with one-line errors (exit code 2). Sub-command parsers
+    made with ``add_subparsers().add_parser`` are of this class too."""
+
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("allow_abbrev", False)
+        super().__init__(*args, **kwargs)
+
+    def error(self, message):  # one line instead of usage + message
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see --help)\n")
+
+
+def add_checkpoint(group, *, default: str | None = None, scripted: bool = False) -> None:
+    """``--checkpoint DIR``: a checkpoint directory or a training run directory (see
+    :func:`resolve_checkpoint`); with ``scripted`` the word 'scripted' names the scripted pusher."""
+    extra = ", or 'scripted' (the scripted reference pusher)" if scripted else ""
+    dflt = f" (default {default})" if default else ""
+    group.add_argument("--checkpoint", metavar="DIR", default=default,
+                       help="checkpoint directory (pushjax.training.checkpoint), or a training run directory: "
+                            f"its best/ checkpoint, else final/, else last/{extra}{dflt}")
+
+
+def add_object(group, *, what: str, default: str = "block") -> None:
+    """``--object NAME|FILE``: a built-in object name or an object MJCF file."""
+    group.add_argument("--object", default=default, metavar="NAME|FILE",
+                       help=f"{what}: a built-in name (block, triangle, circle, hexagon, square) or an "
+                            f"object .xml (default {default})")
+
+
+def add_seed(group, *, what: str, default: int = 0) -> None:
+    """``--seed N``; ``what`` says what it draws in this command."""
+    group.add_argument("--seed", type=int, default=default, help=f"random seed: {what} (default {default})")
+
+
+def add_out(group, *, what: str, default=None, required: bool = False) -> None:
+    """``--out DIR|FILE``, a pathlib.Path; ``what`` says what is written and the default."""
+    group.add_argument("--out", type=pathlib.Path, default=default, required=required, metavar="PATH", help=what)
+
+
+# --- Checkpoints named on the command line ------------------------------------------------
+
+RUN_SUBDIRS = ("final", "best", "last")  # train.py's checkpoint directories inside a run
+# What --checkpoint RUN loads: the first of these a run directory holds, and what it is.
+RUN_PREFERENCE = (("best", "best evaluation"), ("final", "end of training"), ("last", "latest checkpoint"))
+
+
+def resolve_checkpoint(path: str) -> str:
+    """The checkpoint directory to load for ``path``: ``path`` itself when it is a checkpoint
+    (or not a directory at all: loading then says what is wrong), else, for a training run
+    directory, ``RUN/best``, ``RUN/final`` or ``RUN/last`` (the first that exists), announced
+    on stderr. Raises UsageError for a directory that is neither."""
+    from pushjax.training.checkpoint import META, read_meta  # noqa: PLC0415 (keeps --help fast)
+
+    p = pathlib.Path(path)
+    if not p.is_dir() or (p / META).exists():
+        return str(path)
+    for sub, what in RUN_PREFERENCE:
+        if (p / sub / META).is_file():
+            chosen = p / sub
+            print(f"using {chosen} ({what}: {checkpoint_summary(read_meta(chosen))})", file=sys.stderr)
+            return str(chosen)
+    raise UsageError(f"{p} is neither a checkpoint (no {META}) nor a training run directory (no "
+                     f"{'/, '.join(s for s, _ in RUN_PREFERENCE)}/ checkpoint); pass RUN/final or RUN/best")
+
+
+def checkpoint_summary(meta: dict) -> str:
+    """'success 0.84 at epoch 12, 240,000 env steps' from a checkpoint's metadata."""
+    rate = meta.get("success_rate")
+    success = f"success {rate:.2f}" if isinstance(rate, (int, float)) else "success rate not recorded"
+    steps = meta.get("env_steps")
+    steps = f"{steps:,}" if isinstance(steps, int) else "?"
+    return f"{success} at epoch {meta.get('epoch', '?')}, {steps} env steps"
