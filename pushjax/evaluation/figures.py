@@ -38,8 +38,9 @@ def success_bars(methods: Mapping[str, Sequence[ObjectRun]], path: pathlib.Path,
     for j, m in enumerate(names):
         rates = [np.mean([e.success for e in r.episodes]) for r in methods[m]]
         bars = ax.bar(x + (j - (len(names) - 1) / 2) * width, rates, width, label=m)
-        for b, v in zip(bars, rates):
-            ax.text(b.get_x() + b.get_width() / 2, v + 0.01, f"{v:.2f}", ha="center", va="bottom", fontsize=7)
+        for b, v in zip(bars, rates):  # three or more bars per object: upright labels do not fit side by side
+            ax.text(b.get_x() + b.get_width() / 2, v + 0.01, f"{v:.2f}", ha="center", va="bottom",
+                    fontsize=7 if len(names) < 3 else 6, rotation=0 if len(names) < 3 else 90)
     n = len(next(iter(methods.values()))[0].episodes)
     ax.set_xticks(x, objects)
     ax.set_ylim(0, 1.3 if len(names) > 1 else 1.12)

@@ -290,7 +290,11 @@ def _so3_log(E: np.ndarray) -> np.ndarray:
 
 
 class CartesianController:
-    """mink IK for the pusher: ``command(q_measured, action) -> (q_target, ee_target)``.
+    """mink IK for the pusher. Per control tick the deploy loop (pushjax.real.deploy) turns the
+    policy's action into an end-effector target ``(x, y, theta)`` with ``task.ee_target`` (the
+    same function as in simulation), checks it against the workspace, and calls
+    ``step_to_pose(q_measured, *target_pose(ee))`` -> joint targets (7,) rad, within the joint
+    limits and the joint velocity cap.
 
     Args:
         mjcf: a Panda MJCF path or MjSpec (joints joint1..joint7, site ``pusher``);
@@ -486,13 +490,6 @@ class CartesianController:
             if not ok:
                 raise ControllerError(self._unreachable_message("end-effector target", target_p, e_p, e_r))
         return q
-
-    def command(self, q_measured, action, object_xy=(0.0, 0.0), target_xy=(0.0, 0.0)):
-        """Policy action -> (joint targets (7,), ee target ``(x, y, theta)``), as in simulation."""
-        view = self.view(q_measured, object_xy, target_xy)
-        ee = task_lib.ee_target(view, np.asarray(action, np.float64), self.task, np)
-        p, R = self.target_pose(ee)
-        return self.step_to_pose(q_measured, p, R), ee
 
     def goal_configuration(self, q0, target_p, target_R, tol_m: float = 5e-4, tol_rad: float = 5e-3) -> np.ndarray:
         """The start-up move's goal: joint positions (7,) rad reaching the pose within ``tol_m``
