@@ -69,6 +69,8 @@ import numpy as np
 from pushjax.cli_args import Parser, UsageError, add_checkpoint, add_object, add_out, add_seed, resolve_checkpoint
 from pushjax.config import TaskConfig
 from pushjax.errors import PushjaxError
+from pushjax.real.tags import TAG_THICKNESS_M as TARGET_TAG_THICKNESS_M
+from pushjax.real.tags import TARGET_TAG_ID, TARGET_TAG_SIZE_M
 
 from pushjax.real.deploy import (EXIT_ERROR, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, JOINT_LIMIT_MARGIN_RAD, FixedRateClock, RunConfig,
                                  RunConfigError, RunLog, RunResult, SafetyConfig, move_to_start, one_line, plot_run,
@@ -137,6 +139,11 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--target", type=float, nargs=2, metavar=("X", "Y"),
                    help="target of the object's centre, m, robot base frame (default: the checkpoint's task "
                         "target); checked against the workspace")
+    r.add_argument("--target-tag", type=int, metavar="ID",
+                   help="read the target from an AprilTag 36h11 with this id lying flat on the table (its centre); "
+                        f"sim: a tag is laid at --target (else the episode's target); e.g. {TARGET_TAG_ID}")
+    r.add_argument("--target-tag-size", type=float, default=TARGET_TAG_SIZE_M, metavar="M",
+                   help=f"black-square edge of the target tag, m (default {TARGET_TAG_SIZE_M})")
     r.add_argument("--pose-timeout", type=float, default=0.25,
                    help="stop when no object pose arrived for this long, s (default 0.25)")
     r.add_argument("--max-lost-frames", type=int, default=3,
@@ -259,7 +266,9 @@ class _Session:
     controller: object
     clock: FixedRateClock
     close: Callable[[], None]     # release camera and robot
-    target_xy: tuple[float, float] | None = None   # the episode's target (sim)
+    target_xy: tuple[float, float] | None = None   # the episode's target (sim), or the target tag's
+    target_from_tag: bool = False                  # target_xy was read from the target tag
+    target_tag_error_m: float | None = None        # sim: |target tag estimate - true target|, m
 
 
 def _open_sim(args, task: TaskConfig, calib, robot_xml) -> _Session:
@@ -267,9 +276,12 @@ def _open_sim(args, task: TaskConfig, calib, robot_xml) -> _Session:
     import jax
     from pushjax.real.pose_source import CameraPoseSource, GroundTruthPoseSource, TagPoseEstimator, sim_object_tags
     clock = FixedRateClock(task.control_dt, realtime=not args.fast)
-    setup = make_sim_setup(args.object, task, latency_ticks=args.latency_ticks, joint_noise_std=args.joint_noise,
-                           seed=args.seed, camera=args.perception == "camera", velocity_scale=args.velocity_scale,
-                           clock=clock.now, robot_xml=robot_xml)
+    try:
+        setup = make_sim_setup(args.object, task, latency_ticks=args.latency_ticks, joint_noise_std=args.joint_noise,
+                               seed=args.seed, camera=args.perception == "camera", velocity_scale=args.velocity_scale,
+                               clock=clock.now, robot_xml=robot_xml, target_tag_id=args.target_tag)
+    except ValueError as exc:  # a target tag id that the simulated object's tags use already
+        raise CliError(f"--target-tag {args.target_tag}: {exc}") from None
     try:
         robot = setup.robot
         if args.perception == "camera":
@@ -280,11 +292,29 @@ def _open_sim(args, task: TaskConfig, calib, robot_xml) -> _Session:
         else:
             source = GroundTruthPoseSource(robot, clock.now)
         robot.reset_episode(jax.random.PRNGKey(args.episode))
-        target = tuple(float(v) for v in robot.params.target_xy)
+        target = tuple(float(v) for v in (args.target if args.target is not None else robot.params.target_xy))
+        if args.target_tag is None:
+            return _Session(robot, source, setup.controller, clock, setup.close, target)
+        # The tag lies at the true target (--target, else the episode's); the loop uses what the
+        # camera makes of it, as on the real robot.
+        from pushjax.real.sim_scene import place_target_tag
+        place_target_tag(robot.model, robot.data, target)
+        seen = _locate_target(setup.camera, calib, args, task, setup.tagged.target_tag.T_mount_tag[2, 3])
     except BaseException:
         setup.close()
         raise
-    return _Session(robot, source, setup.controller, clock, setup.close, target)
+    return _Session(robot, source, setup.controller, clock, setup.close, seen, True,
+                    float(np.linalg.norm(np.asarray(seen) - np.asarray(target))))
+
+
+def _locate_target(camera, calib, args, task: TaskConfig, tag_thickness_m: float) -> tuple[float, float]:
+    """The target read from the tag on the table (``--target-tag``), checked against the workspace."""
+    from pushjax.real.pose_source import locate_target_tag
+    xy = locate_target_tag(camera, calib.T_base_cam, args.target_tag, args.target_tag_size,
+                           tag_thickness_m=tag_thickness_m)
+    validate_target(xy, task)
+    print(f"target from tag {args.target_tag}: ({xy[0]:.3f}, {xy[1]:.3f}) m", file=sys.stderr)
+    return float(xy[0]), float(xy[1])
 
 
 def _load_franka_inputs(args, calib):
@@ -310,6 +340,9 @@ def _open_franka(args, task: TaskConfig, calib, robot_xml, intr, tags) -> _Sessi
         ctrl = CartesianController(None if robot_xml is None else str(robot_xml), task,
                                    ControllerConfig(dt=task.control_dt, velocity_scale=args.velocity_scale))
         source = CameraPoseSource(cam, TagPoseEstimator(calib.T_base_cam, intr, tags, refine_edges=False))
+        target = None
+        if args.target_tag is not None:  # before the arm moves: it may cover the tag at the start pose
+            target = _locate_target(cam, calib, args, task, TARGET_TAG_THICKNESS_M)
         move_to_start(robot, ctrl, task, clock)
     except BaseException:
         cam.close()
@@ -320,10 +353,10 @@ def _open_franka(args, task: TaskConfig, calib, robot_xml, intr, tags) -> _Sessi
     def close():
         cam.close()
         robot.close()
-    return _Session(robot, source, ctrl, clock, close)
+    return _Session(robot, source, ctrl, clock, close, target, target is not None)
 
 
-def _summary(res: RunResult | None, error: BaseException | None, args, target_xy) -> dict:
+def _summary(res: RunResult | None, error: BaseException | None, args, target_xy, session=None) -> dict:
     """summary.json: the run's result, or the error that ended it before or during the loop."""
     if res is None:
         cause = "interrupted (Ctrl-C)" if isinstance(error, KeyboardInterrupt) else \
@@ -331,12 +364,15 @@ def _summary(res: RunResult | None, error: BaseException | None, args, target_xy
         res = RunResult(cause=cause, success=False, ticks=0, final_d2=None)
     return {**res.summary(), "checkpoint": args.checkpoint, "robot": args.robot, "object": args.object,
             "perception": args.perception, "robot_xml": args.robot_xml,
-            "target_xy": None if target_xy is None else [float(v) for v in target_xy]}
+            "target_xy": None if target_xy is None else [float(v) for v in target_xy],
+            "target_source": ("tag" if session is not None and session.target_from_tag else
+                              "--target" if args.target is not None else "task"),
+            "target_tag_error_m": None if session is None else session.target_tag_error_m}
 
 
-def _finish(log: RunLog, res: RunResult | None, error: BaseException | None, args, target_xy) -> None:
+def _finish(log: RunLog, res: RunResult | None, error: BaseException | None, args, target_xy, session=None) -> None:
     """Write summary.json and the plot; never raises over the run's own error."""
-    log.close(_summary(res, error, args, target_xy))
+    log.close(_summary(res, error, args, target_xy, session))
     try:
         title = f"{args.object}: {res.cause if res else 'error'}"
         plot_run(log.ticks, pathlib.Path(args.out) / "fig12.png", title=title,
@@ -363,6 +399,14 @@ def _check_run_inputs(args) -> _RunInputs:
     task, policy = _task_and_policy(args.checkpoint)
     if args.target is not None:
         validate_target(args.target, task)
+    if args.target_tag is not None:
+        if args.robot == "franka" and args.target is not None:
+            raise CliError("give --target X Y or --target-tag ID, not both (the tag is the target on the robot)")
+        if args.robot == "sim" and args.perception != "camera":
+            raise CliError("--target-tag needs --perception camera (the tag is read from the camera image)")
+        if args.target_tag < 0 or not args.target_tag_size > 0:
+            raise CliError(f"--target-tag takes a tag id >= 0 and --target-tag-size > 0 m, got "
+                           f"{args.target_tag} and {args.target_tag_size}")
     robot_xml = _robot_xml(args)
     safety = SafetyConfig(workspace_x_m=task.ee_x_range_m, workspace_y_m=task.ee_y_range_m,
                           pose_timeout_s=args.pose_timeout, max_lost_frames=args.max_lost_frames,
@@ -392,7 +436,7 @@ def _run(args) -> int:
             session = _open_sim(args, task, inp.calib, inp.robot_xml)
         else:
             session = _open_franka(args, task, inp.calib, inp.robot_xml, *inp.franka_inputs)
-        if cfg.target_xy is None and session.target_xy is not None:
+        if session.target_from_tag or (cfg.target_xy is None and session.target_xy is not None):
             cfg = dataclasses.replace(cfg, target_xy=session.target_xy)
         clock = session.clock
         clock.t0 = clock.now() if clock.realtime else 0.0
@@ -405,7 +449,7 @@ def _run(args) -> int:
             if session is not None:
                 session.close()
         finally:
-            _finish(log, res, error, args, cfg.target_xy if cfg.target_xy is not None else task.target_xy_m)
+            _finish(log, res, error, args, cfg.target_xy if cfg.target_xy is not None else task.target_xy_m, session)
     c = res.summary()["compute_ms"]
     print(f"{res.cause}; {res.ticks} ticks" + (f"; compute median {c['median']:.2f} ms, p99 {c['p99']:.2f} ms" if c else "")
           + f"; logs in {args.out}")

@@ -317,6 +317,30 @@ class GroundTruthPoseSource:
         return ObjectPose(xy=self.sim.object_xy(), yaw=self.sim.object_yaw(), timestamp=self.clock())
 
 
+# --- the target, from a tag lying on the table ----------------------------------------------
+
+def locate_target_tag(camera: Camera, T_base_cam: np.ndarray, tag_id: int, size_m: float, *,
+                      table_z_m: float = 0.0, tag_thickness_m: float = 0.0005, frames: int = 5) -> np.ndarray:
+    """Centre (2,) m, base frame, of a printed AprilTag lying flat on the table: the target.
+
+    The tag's centre is where the camera ray through its image centre meets the table plane
+    raised by the tag's thickness (the planar estimate the object tags use); the mean over up
+    to ``frames`` images in which the tag is seen. Raises PerceptionError if it is never seen."""
+    tag = ObjectTag(int(tag_id), float(size_m), np.eye(4), center_height_m=float(tag_thickness_m))
+    est = TagPoseEstimator(T_base_cam, camera.intrinsics, [tag], table_z_m=table_z_m, roi_px=None,
+                           refine_edges=False)
+    seen = []
+    for _ in range(max(1, int(frames))):
+        image, stamp = camera.read()
+        pose = est.estimate(image, stamp)
+        if pose is not None:
+            seen.append(pose.xy)
+    if not seen:
+        raise PerceptionError(f"target tag {tag_id} ({size_m * 100:.1f} cm) not seen in {frames} camera frames: "
+                              "lay it flat on the table in the camera's view, or give --target X Y")
+    return np.mean(np.asarray(seen), axis=0)
+
+
 def sim_object_tags(tagged) -> list[ObjectTag]:
     """``ObjectTag`` list for a ``pushjax.real.sim_scene.TaggedScene`` (tag mount and heights
     as one would measure them on the real object; not the camera, which stays unknown)."""

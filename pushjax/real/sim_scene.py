@@ -7,6 +7,8 @@ Built programmatically on top of ``pushjax.scene.build_spec`` (the object files 
   visual-only, massless box on its top face, centred over its centre of mass;
 * the hand carries a second tag (visual only) on its +x face, used for hand-eye
   calibration, as one would tape a tag on the real hand;
+* optionally a third tag lies flat on the table and marks the target (a mocap body, moved with
+  ``place_target_tag``), as one would lay a printed tag where the object should go;
 * a fixed camera ``table_cam`` looks at the table. Its pose is stored in the model (the
   simulator needs it to render), but the deployment loop never reads it: it uses the
   pose recovered by hand-eye calibration. Only tests and the benchmark read
@@ -27,15 +29,15 @@ import mujoco
 import numpy as np
 
 from pushjax.real.perception import CameraIntrinsics, write_tag_texture_png
+from pushjax.real.tags import TAG_CELLS, TAG_MARGIN_CELLS, TAG_THICKNESS_M, TARGET_TAG_SIZE_M  # noqa: F401
 from pushjax.real.transforms import invert_T, make_T
 from pushjax.scene import BUILTIN_OBJECTS, Scene, _compile, build_scene, build_spec, object_rest_height, resolve_ids
 
 CAMERA_NAME = "table_cam"
 OBJECT_TAG_GEOM = "object_tag"
 HAND_TAG_GEOM = "hand_tag"
-TAG_THICKNESS_M = 0.0005
-TAG_CELLS = 8                # 36h11: 6 data cells + 1 border cell each side
-TAG_MARGIN_CELLS = 1         # white quiet zone, in cells, on every side of the black square
+TARGET_TAG_BODY = "target_tag"
+TARGET_TAG_LIFT_M = 0.0005   # the tag lies on the arena's target marker (a 0.5 mm disc): not hidden by it
 IMAGE_H, IMAGE_W = 480, 640
 # OpenCV optical frame (x right, y down, z forward) in the MuJoCo camera frame
 # (x right, y up, looking along -z).
@@ -71,10 +73,15 @@ class TaggedScene:
     object_tags: dict            # tag id -> TagSpec, T_mount_tag = T_com_tag (object CoM frame -> tag)
     hand_tag: TagSpec            # T_mount_tag = T_pusher_tag (unknown to calibration)
     texture_dir: str = field(default="")
+    target_tag: TagSpec | None = None   # T_mount_tag = the tag on the table-top frame of its mocap body
 
-    def T_tag_object(self) -> dict:
-        """tag id -> object CoM frame in that tag's frame (what perception needs)."""
-        return {tid: invert_T(t.T_mount_tag) for tid, t in self.object_tags.items()}
+
+def place_target_tag(model: mujoco.MjModel, data: mujoco.MjData, target_xy) -> None:
+    """Lay the target tag of a ``build_tagged_scene(..., target_tag_id=...)`` scene with its
+    centre at ``target_xy`` (m, base frame) on the table, then update the kinematics."""
+    body = model.body(TARGET_TAG_BODY)
+    data.mocap_pos[int(model.body_mocapid[body.id])] = [float(target_xy[0]), float(target_xy[1]), 0.0]
+    mujoco.mj_kinematics(model, data)
 
 
 def _quat(R) -> list:
@@ -138,8 +145,10 @@ def true_T_base_cam(model: mujoco.MjModel, data: mujoco.MjData, camera: str = CA
 def build_tagged_scene(object_name: str = "block", camera: CameraSpec = CameraSpec(),
                        object_tag_id: int = 0, hand_tag_id: int = 1, hand_tag_size_m: float = 0.036,
                        side_tags: bool = True, side_tag_ids: tuple[int, ...] = (2, 3, 4, 5),
-                       texture_px: int = 1024, texture_dir: str | None = None) -> TaggedScene:
-    """The pushjax scene for ``object_name`` with tags on the object and hand and a camera."""
+                       texture_px: int = 1024, texture_dir: str | None = None,
+                       target_tag_id: int | None = None, target_tag_size_m: float = TARGET_TAG_SIZE_M) -> TaggedScene:
+    """The pushjax scene for ``object_name`` with tags on the object and hand and a camera;
+    with ``target_tag_id``, also a tag flat on the table marking the target (``place_target_tag``)."""
     base = build_scene(object_name)        # to measure the object's top face
     m0, ids0 = base.model, base.ids
     com = np.array(m0.body_ipos[ids0.object_body])
@@ -157,7 +166,8 @@ def build_tagged_scene(object_name: str = "block", camera: CameraSpec = CameraSp
     margin_px = int(round(texture_px * TAG_MARGIN_CELLS / TAG_CELLS))
 
     spec, path = build_spec(object_name)
-    all_ids = [object_tag_id, hand_tag_id] + (list(side_tag_ids) if side_tags else [])
+    all_ids = [object_tag_id, hand_tag_id] + (list(side_tag_ids) if side_tags else []) + \
+        ([] if target_tag_id is None else [target_tag_id])
     if len(set(all_ids)) != len(all_ids):
         raise ValueError(f"tag ids must be distinct, got {all_ids}")
     for tid in all_ids:
@@ -210,6 +220,16 @@ def build_tagged_scene(object_name: str = "block", camera: CameraSpec = CameraSp
     face_pos = np.array([hand_box.pos[0] + hand_box.size[0] + TAG_THICKNESS_M / 2, hand_box.pos[1], hand_box.pos[2]])
     tag_geom(hand, HAND_TAG_GEOM, hand_total, face_pos, _quat(R_face_np), tex=f"tag{hand_tag_id}")
 
+    # Target tag: flat on the table (tag +z up, +x along the base x axis), on a mocap body whose
+    # frame is the table top under the tag's centre; visual only, like the others.
+    target_spec = None
+    if target_tag_id is not None:
+        tbody = spec.worldbody.add_body(name=TARGET_TAG_BODY, mocap=True, pos=[0.5, -0.1, 0.0])
+        tag_geom(tbody, f"{TARGET_TAG_BODY}_geom", target_tag_size_m / frac,
+                 [0.0, 0.0, TARGET_TAG_LIFT_M + TAG_THICKNESS_M / 2], [1.0, 0.0, 0.0, 0.0], tex=f"tag{target_tag_id}")
+        target_spec = TagSpec(target_tag_id, target_tag_size_m,
+                              make_T(np.eye(3), [0.0, 0.0, TARGET_TAG_LIFT_M + TAG_THICKNESS_M]))
+
     cam_q = look_at_quat(camera.pos, camera.look_at)
     spec.worldbody.add_camera(name=CAMERA_NAME, pos=list(camera.pos), quat=list(cam_q), fovy=camera.fovy_deg)
 
@@ -229,4 +249,4 @@ def build_tagged_scene(object_name: str = "block", camera: CameraSpec = CameraSp
                        object_tags={tid: TagSpec(tid, obj_tag_size if tid == object_tag_id else side_size, T)
                                     for tid, T in tags.items()},
                        hand_tag=TagSpec(hand_tag_id, hand_tag_size_m, invert_T(T_hand_site) @ T_hand_tag),
-                       texture_dir=str(tdir))
+                       texture_dir=str(tdir), target_tag=target_spec)

@@ -30,17 +30,20 @@ class SimSetup:
 
 def make_sim_setup(object_name: str = "block", task: TaskConfig = TaskConfig(), *, latency_ticks: int = 0,
                    joint_noise_std: float = 0.0, seed: int = 0, camera: bool = True, velocity_scale: float = 1.0,
-                   clock=None, robot_xml: str | os.PathLike | None = None) -> SimSetup:
+                   clock=None, robot_xml: str | os.PathLike | None = None,
+                   target_tag_id: int | None = None) -> SimSetup:
     """SimFranka in the tagged scene, the mink controller and (optionally) the rendered camera.
 
     ``robot_xml``: the robot MJCF the controller uses (None: ``mjcf/panda.xml``); the simulated
-    robot itself is always the scene's Panda. Validate it first (``robot_model.load_robot_model``)."""
+    robot itself is always the scene's Panda. Validate it first (``robot_model.load_robot_model``).
+    ``target_tag_id``: also lay a tag with this id on the table to mark the target
+    (``sim_scene.place_target_tag``)."""
     from pushjax.config import EnvConfig
     from pushjax.real.controller import CartesianController, ControllerConfig
     from pushjax.real.pose_source import SimCamera
     from pushjax.real.robot import SimFranka
     from pushjax.real.sim_scene import build_tagged_scene
-    tagged = build_tagged_scene(object_name)
+    tagged = build_tagged_scene(object_name, target_tag_id=target_tag_id)
     robot = SimFranka(tagged.scene, EnvConfig(object_name=object_name, task=task), latency_ticks=latency_ticks,
                       joint_noise_std=joint_noise_std, seed=seed)
     try:

@@ -1,0 +1,100 @@
+"""The target read from an AprilTag lying on the table (deploy ``--target-tag``): located from the
+rendered camera image within a few millimetres, refused clearly when unseen or misused."""
+import json
+
+import mujoco
+import numpy as np
+import pytest
+
+from pushjax.real import cli as deploy_cli
+from pushjax.real import sim_scene
+from pushjax.real.perception import PerceptionError
+from pushjax.real.pose_source import SimCamera, locate_target_tag
+from pushjax.real.tags import TARGET_TAG_ID, TARGET_TAG_SIZE_M
+
+
+def _can_render():
+    try:
+        m = mujoco.MjModel.from_xml_string("<mujoco><worldbody><geom size='1 1 .1' type='plane'/></worldbody></mujoco>")
+        mujoco.Renderer(m, 32, 32).close()
+        return True
+    except Exception:
+        return False
+
+
+needs_render = pytest.mark.skipif(not _can_render(), reason="offscreen rendering unavailable: "
+                                  "apt-get install libosmesa6 and set MUJOCO_GL=osmesa")
+
+
+@pytest.fixture(scope="module")
+def scene():
+    tagged = sim_scene.build_tagged_scene("block", target_tag_id=TARGET_TAG_ID)
+    m = tagged.scene.model
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    cam = SimCamera(m, d, tagged.camera, tagged.intrinsics, lambda: 0.0)
+    yield tagged, m, d, cam
+    cam.close()
+
+
+@needs_render
+@pytest.mark.parametrize("xy", [(0.50, -0.10), (0.45, -0.05), (0.55, -0.12), (0.60, 0.00)])
+def test_the_tag_on_the_table_gives_the_target_within_a_millimetre(scene, xy):
+    tagged, m, d, cam = scene
+    sim_scene.place_target_tag(m, d, xy)
+    got = locate_target_tag(cam, sim_scene.true_T_base_cam(m, d), TARGET_TAG_ID, TARGET_TAG_SIZE_M,
+                            tag_thickness_m=float(tagged.target_tag.T_mount_tag[2, 3]), frames=1)
+    assert np.linalg.norm(got - np.asarray(xy)) < 1e-3
+
+
+@needs_render
+def test_a_tag_out_of_view_is_a_one_line_error(scene):
+    tagged, m, d, cam = scene
+    sim_scene.place_target_tag(m, d, (0.40, -0.20))  # outside the camera's view
+    with pytest.raises(PerceptionError, match=r"target tag 6 .* not seen in 1 camera frames.*--target X Y"):
+        locate_target_tag(cam, sim_scene.true_T_base_cam(m, d), TARGET_TAG_ID, TARGET_TAG_SIZE_M, frames=1)
+
+
+def test_target_tag_id_taken_by_the_object_is_refused():
+    with pytest.raises(ValueError, match="distinct"):
+        sim_scene.build_tagged_scene("block", target_tag_id=0)
+
+
+def test_target_tag_needs_the_camera_in_sim(tmp_path, capsys):
+    rc = deploy_cli.main(["run", "--robot", "sim", "--perception", "truth", "--target-tag", "6", "--fast",
+                          "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and err == "error: --target-tag needs --perception camera (the tag is read from the camera image)"
+
+
+def test_target_and_target_tag_together_are_refused_on_the_robot(tmp_path, capsys):
+    rc = deploy_cli.main(["run", "--robot", "franka", "--target", "0.5", "-0.1", "--target-tag", "6",
+                          "--calibration", str(tmp_path / "c.json"), "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and "not both" in err and len(err.splitlines()) == 1
+
+
+@needs_render
+@pytest.mark.slow
+def test_deploy_pushes_to_where_the_tag_lies(tmp_path, capsys):
+    """The scripted pusher through the rendered camera, target from the tag laid at (0.52, -0.08)."""
+    from pushjax.real.deploy import FixedRateClock  # noqa: F401 (the CLI's clock)
+    from pushjax.real.handeye import HandEyeCalibration
+    tagged, m, d = None, None, None
+    tagged = sim_scene.build_tagged_scene("block")
+    m = tagged.scene.model
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    calib = tmp_path / "calib.json"
+    HandEyeCalibration(T_base_cam=sim_scene.true_T_base_cam(m, d)).save(calib)  # a perfect calibration
+    deploy_cli.record_calibration_camera(calib, tagged.intrinsics)
+    out = tmp_path / "run"
+    rc = deploy_cli.main(["run", "--robot", "sim", "--perception", "camera", "--calibration", str(calib),
+                          "--target", "0.52", "-0.08", "--target-tag", "6", "--fast", "--max-ticks", "160",
+                          "--out", str(out)])
+    err = capsys.readouterr().err
+    assert rc == 0, err
+    assert "target from tag 6: (0.520, -0.080) m" in err
+    s = json.loads((out / "summary.json").read_text())
+    assert s["success"] is True and s["target_source"] == "tag" and s["target_tag_error_m"] < 2e-3
+    assert np.allclose(s["target_xy"], [0.52, -0.08], atol=2e-3)
