@@ -196,6 +196,9 @@ class SACConfig:
     alpha_init: float = 1.0                  # learned alpha's start (alpha = None); Brax: 1.0
     target_entropy: float | None = None      # learned alpha's target; None: -0.5 * action_size (Brax)
     weight_decay: float = 0.0                # > 0: AdamW with this decoupled weight decay
+    # n-step returns (FastTD3 uses 1-3): the critic's target sums n rewards of one environment's
+    # own next transitions, cut at an episode end, then bootstraps; 1 = one-step SAC (the paper).
+    n_step: int = 1
 
 
 @dataclass(frozen=True)
@@ -249,10 +252,13 @@ class TrainConfig:
             raise ConfigError(f"--alpha-init must be > 0, got {self.sac.alpha_init}")
         if self.sac.weight_decay < 0:
             raise ConfigError(f"--weight-decay must be >= 0, got {self.sac.weight_decay}")
+        if self.sac.n_step < 1:
+            raise ConfigError(f"--n-step must be >= 1, got {self.sac.n_step}")
         if self.algo == "brax":
             brax_lacks = [name for name, value, default in (
                 ("--alpha-init", self.sac.alpha_init, 1.0), ("--target-entropy", self.sac.target_entropy, None),
-                ("--weight-decay", self.sac.weight_decay, 0.0), ("--save-replay-buffer", self.save_replay_buffer, False))
+                ("--weight-decay", self.sac.weight_decay, 0.0), ("--save-replay-buffer", self.save_replay_buffer, False),
+                ("--n-step", self.sac.n_step, 1))
                 if value != default]
             if brax_lacks:
                 raise ConfigError(f"--algo brax has no {', '.join(brax_lacks)} (Brax's sac.train lacks "

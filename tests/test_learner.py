@@ -25,7 +25,7 @@ def bandit_buffer(n=2048, seed=0):
     act = rng.uniform(-1, 1, (n, 3)).astype(np.float32)
     rew = -np.sum((act - A_STAR) ** 2, axis=1).astype(np.float32)
     buf = replay.init(n, 2, 3)
-    return replay.insert(buf, replay.Transition(obs, act, rew, np.zeros(n, np.float32), obs))
+    return replay.insert(buf, replay.Transition(obs, act, rew, np.zeros(n, np.float32), obs, np.ones(n, np.float32)))
 
 
 def run_updates(learner, state, buf, n):
@@ -97,15 +97,87 @@ def test_replay_ring_wraps_and_samples_only_filled_rows():
     buf = replay.init(8, 1, 1)
     for i in range(3):  # 12 rows into 8: rows 0-3 overwritten by the third insert
         x = np.full((4, 1), i, np.float32)
-        buf = replay.insert(buf, replay.Transition(x, x, x[:, 0], x[:, 0], x))
+        buf = replay.insert(buf, replay.Transition(x, x, x[:, 0], x[:, 0], x, x[:, 0]))
     assert int(buf.size) == 8 and int(buf.insert_at) == 4
     assert np.asarray(buf.data.reward).tolist() == [2, 2, 2, 2, 1, 1, 1, 1]
     one = replay.insert(replay.init(8, 1, 1), replay.Transition(*(np.ones((4, 1), np.float32),) * 2,
                                                               np.ones(4, np.float32), np.ones(4, np.float32),
-                                                              np.ones((4, 1), np.float32)))
+                                                              np.ones((4, 1), np.float32), np.ones(4, np.float32)))
     drawn = replay.sample(one, jax.random.PRNGKey(0), 256)
     assert np.all(np.asarray(drawn.reward) == 1)  # never the 4 empty rows
     assert replay.ring_capacity(1000, 64) == 960 and replay.ring_capacity(10, 64) == 64
+
+
+def _chain_buffer(steps, n_envs, ends=(), terminations=()):
+    """``steps`` inserts of ``n_envs`` environments: reward = 10 * step + env, next_obs = the
+    same, ``last`` at the (step, env) pairs in ``ends``, discount 0 at those in ``terminations``."""
+    buf = replay.init(steps * n_envs, 1, 1)
+    for t in range(steps):
+        r = np.array([10.0 * t + e for e in range(n_envs)], np.float32)
+        last = np.array([1.0 if (t, e) in ends or (t, e) in terminations else 0.0 for e in range(n_envs)], np.float32)
+        disc = np.array([0.0 if (t, e) in terminations else 1.0 for e in range(n_envs)], np.float32)
+        buf = replay.insert(buf, replay.Transition(r[:, None], r[:, None], r, disc, r[:, None], last))
+    return buf
+
+
+def _by_first_reward(tr):
+    """{first step's reward (obs): (n-step reward, discount, next_obs)} of a sampled batch."""
+    return {float(o): (float(r), float(d), float(n)) for o, r, d, n in
+            zip(np.asarray(tr.obs)[:, 0], np.asarray(tr.reward), np.asarray(tr.discount), np.asarray(tr.next_obs)[:, 0])}
+
+
+def test_n_step_returns_sum_one_environments_rewards_and_bootstrap_after_n():
+    g = 0.5
+    buf = _chain_buffer(steps=4, n_envs=2)
+    got = _by_first_reward(replay.sample_n_step(buf, jax.random.PRNGKey(0), 256, n_step=3, stride=2, gamma=g))
+    # rows of steps 0 and 1 only (steps 2, 3 lack two successors); env 1's chain: 1, 11, 21
+    assert set(got) == {0.0, 1.0, 10.0, 11.0}
+    assert got[1.0] == pytest.approx((1 + g * 11 + g * g * 21, g * g, 21.0))
+    assert got[10.0] == pytest.approx((10 + g * 20 + g * g * 30, g * g, 30.0))
+
+
+def test_n_step_stops_at_an_episode_end():
+    g = 0.5
+    # env 0 truncated at step 1 (bootstrap from its final obs), env 1 terminated at step 1 (no bootstrap)
+    buf = _chain_buffer(steps=4, n_envs=2, ends={(1, 0)}, terminations={(1, 1)})
+    got = _by_first_reward(replay.sample_n_step(buf, jax.random.PRNGKey(1), 256, n_step=3, stride=2, gamma=g))
+    assert got[0.0] == pytest.approx((0 + g * 10, g * 1.0, 10.0))      # truncated: 2 steps, then V(final obs)
+    assert got[1.0] == pytest.approx((1 + g * 11, 0.0, 11.0))          # terminated: 2 steps, no bootstrap
+    assert got[11.0] == pytest.approx((11.0, 0.0, 11.0))
+    assert got[10.0] == pytest.approx((10.0, 1.0, 10.0))
+
+
+def test_n_step_in_a_wrapped_ring_follows_the_insertion_order():
+    buf = replay.init(8, 1, 1)  # 4 steps of 2 envs; 6 inserts: steps 2-5 remain, step 2 oldest
+    for t in range(6):
+        r = np.array([10.0 * t, 10.0 * t + 1], np.float32)
+        buf = replay.insert(buf, replay.Transition(r[:, None], r[:, None], r, np.ones(2, np.float32), r[:, None],
+                                                   np.zeros(2, np.float32)))
+    got = _by_first_reward(replay.sample_n_step(buf, jax.random.PRNGKey(3), 256, n_step=2, stride=2, gamma=1.0))
+    assert set(got) == {20.0, 21.0, 30.0, 31.0, 40.0, 41.0}
+    assert got[41.0] == pytest.approx((41 + 51, 1.0, 51.0))
+
+
+def test_the_learner_draws_n_step_minibatches():
+    learner = toy_learner(n_step=3)
+    buf = _chain_buffer(steps=32, n_envs=4)
+    tr = learner._sample(buf, jax.random.PRNGKey(0))
+    assert tr.reward.shape == (64,) and float(np.min(np.asarray(tr.discount))) == pytest.approx(0.99 ** 2)
+
+
+def test_one_step_n_step_sampling_is_plain_sampling():
+    buf = _chain_buffer(steps=3, n_envs=2, ends={(1, 0)}, terminations={(2, 1)})
+    a = replay.sample_n_step(buf, jax.random.PRNGKey(2), 64, n_step=1, stride=2, gamma=0.9)
+    b = replay.sample(buf, jax.random.PRNGKey(2), 64)
+    for x, y in zip(a, b):
+        assert np.array_equal(np.asarray(x), np.asarray(y))
+
+
+def test_n_step_needs_enough_prefill():
+    from pushjax.config import ConfigError
+    cfg = TrainConfig(num_envs=64, sac=SACConfig(n_step=3, min_replay_size=100))
+    with pytest.raises(ConfigError, match="--n-step 3 needs --min-replay above"):
+        lrn.layout(cfg, 1)
 
 
 class _CountingEnv:

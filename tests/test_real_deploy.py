@@ -231,7 +231,7 @@ def test_cli_bad_checkpoint(tmp_path, capsys):
     rc = deploy_cli.main(["run", "--robot", "sim", "--perception", "truth", "--checkpoint", str(tmp_path), "--fast",
                           "--out", str(tmp_path / "o")])
     err = capsys.readouterr().err.strip()
-    assert rc == 2 and "not a pushjax checkpoint" in err
+    assert rc == 2 and "is neither a checkpoint" in err and len(err.splitlines()) == 1  # as eval.py says it
 
 
 def test_cli_missing_calibration_argument(capsys):

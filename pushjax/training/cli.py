@@ -109,6 +109,8 @@ def parser() -> argparse.ArgumentParser:
     g.add_argument("--alpha-init", type=float, help="learned alpha's initial value (with --alpha auto; 1.0)")
     g.add_argument("--target-entropy", type=float, help="learned alpha's entropy target (-0.5 x action size)")
     g.add_argument("--weight-decay", type=float, help="AdamW decoupled weight decay (0: Adam)")
+    g.add_argument("--n-step", type=_positive_int, metavar="N",
+                   help="n-step returns for the critic (1: one-step SAC, the paper; pushjax learner)")
     g.add_argument("--algo", choices=("pushjax", "brax"), default=None,
                    help="pushjax: our learner, one compiled program (default); brax: Brax's sac.train, "
                         "the reference, for comparison")
@@ -167,7 +169,8 @@ def build_config(args):
         critic_layer_norm=pick(args.critic_layer_norm, sac_b.critic_layer_norm),
         alpha_init=pick(args.alpha_init, sac_b.alpha_init),
         target_entropy=pick(args.target_entropy, sac_b.target_entropy),
-        weight_decay=pick(args.weight_decay, sac_b.weight_decay))
+        weight_decay=pick(args.weight_decay, sac_b.weight_decay),
+        n_step=pick(args.n_step, sac_b.n_step))
     task = dataclasses.replace(
         task_b, reward=args.reward, failure_penalty=pick(args.failure_penalty, task_b.failure_penalty),
         success_bonus=pick(args.success_bonus, task_b.success_bonus),

@@ -109,6 +109,9 @@ def layout(cfg: TrainConfig, devices: int, total_steps: int | None = None, epoch
     capacity = replay.ring_capacity(sac.replay_buffer_size // devices, n)
     if sac.batch_size > sac.replay_buffer_size:
         raise ConfigError(f"--batch-size ({sac.batch_size}) is larger than --buffer-size ({sac.replay_buffer_size})")
+    if (sac.n_step - 1) * n >= max(1, math.ceil(sac.min_replay_size / devices)):
+        raise ConfigError(f"--n-step {sac.n_step} needs --min-replay above (n_step - 1) x --num-envs = "
+                          f"{(sac.n_step - 1) * cfg.num_envs}")
     if sac.min_replay_size > sac.replay_buffer_size:
         raise ConfigError(f"--min-replay ({sac.min_replay_size}) is larger than --buffer-size "
                           f"({sac.replay_buffer_size}): training would never start")
@@ -227,11 +230,18 @@ class Learner:
                       grad_steps=s.grad_steps + 1)
         return s, jnp.stack([critic_loss, actor_loss, alpha])
 
+    def _sample(self, buf: replay.ReplayBuffer, key) -> replay.Transition:
+        """A minibatch of this device's buffer: one-step transitions, or n-step ones (``n_step``)."""
+        if self.sac.n_step == 1:
+            return replay.sample(buf, key, self.plan.batch_per_device)
+        return replay.sample_n_step(buf, key, self.plan.batch_per_device, self.sac.n_step,
+                                    self.plan.envs_per_device, self.sac.discount)
+
     def _updates(self, s: LearnerState, buf: replay.ReplayBuffer, key) -> tuple[LearnerState, jax.Array]:
         """``grad_updates_per_step`` updates, each on a fresh minibatch of this device's buffer."""
         def body(s, k):
             k_sample, k_update = jax.random.split(k)
-            return self.update(s, replay.sample(buf, k_sample, self.plan.batch_per_device), k_update)
+            return self.update(s, self._sample(buf, k_sample), k_update)
         s, losses = jax.lax.scan(body, s, jax.random.split(key, self.sac.grad_updates_per_step))
         return s, jnp.sum(losses, axis=0)
 
@@ -257,7 +267,7 @@ class Learner:
             ns = self.env.step(es, action)
             done = ns.done
             termination = done * (1 - ns.info["truncation"])
-            tr = replay.Transition(es.obs, action, ns.reward, 1.0 - termination, ns.info["final_obs"])
+            tr = replay.Transition(es.obs, action, ns.reward, 1.0 - termination, ns.info["final_obs"], done)
             buf = jax.lax.cond(training, lambda b: replay.insert(b, tr), lambda b: b, buf)
             norm = running_statistics.update(s.normalizer, es.obs, pmap_axis_name=self.axis)
             s = s.replace(normalizer=jax.tree.map(lambda new, old: jnp.where(training, new, old), norm, s.normalizer),

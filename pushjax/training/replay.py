@@ -8,7 +8,12 @@ from the filled part.
 A transition (all float32): ``obs`` (n, obs_size), ``action`` (n, act_size), ``reward``
 (n,), ``discount`` (n,): 0 after a termination (success, failure, non-finite physics), 1
 otherwise, including time-limit truncation, whose ``next_obs`` is the episode's true last
-observation (``pushjax.wrappers`` keeps it), so the critic bootstraps through it.
+observation (``pushjax.wrappers`` keeps it), so the critic bootstraps through it; ``last``
+(n,): 1 where the episode ended (termination or truncation; the next row of that environment
+starts a new episode).
+
+n-step returns (``sample_n_step``): the rows of one environment are ``stride`` (= environments
+per insert) apart, so a sampled row's next n - 1 transitions are found without an index.
 """
 from __future__ import annotations
 
@@ -24,6 +29,7 @@ class Transition(NamedTuple):
     reward: jax.Array
     discount: jax.Array
     next_obs: jax.Array
+    last: jax.Array
 
 
 class ReplayBuffer(NamedTuple):
@@ -44,7 +50,7 @@ def ring_capacity(requested: int, batch: int) -> int:
 def init(capacity: int, obs_size: int, action_size: int) -> ReplayBuffer:
     z = lambda *s: jnp.zeros(s, jnp.float32)  # noqa: E731
     data = Transition(z(capacity, obs_size), z(capacity, action_size), z(capacity), z(capacity),
-                      z(capacity, obs_size))
+                      z(capacity, obs_size), z(capacity))
     return ReplayBuffer(data, jnp.zeros((), jnp.int32), jnp.zeros((), jnp.int32))
 
 
@@ -64,3 +70,33 @@ def sample(buf: ReplayBuffer, key: jax.Array, batch_size: int) -> Transition:
     """``batch_size`` transitions drawn uniformly (with replacement) from the filled rows."""
     idx = jax.random.randint(key, (batch_size,), 0, jnp.maximum(buf.size, 1))
     return jax.tree.map(lambda store: jnp.take(store, idx, axis=0), buf.data)
+
+
+def sample_n_step(buf: ReplayBuffer, key: jax.Array, batch_size: int, n_step: int, stride: int,
+                  gamma: float) -> Transition:
+    """``batch_size`` n-step transitions: for a uniformly drawn row of one environment and its
+    next ``n_step - 1`` rows (``stride`` apart), ``reward`` = sum_k gamma^k r_k up to and
+    including the first episode end, ``next_obs`` that step's next observation and ``discount``
+    gamma^(m-1) * d_(m-1) for the m steps used, so ``reward + gamma * discount * V(next_obs)`` is
+    the n-step target. Rows too new to have ``n_step - 1`` successors are not drawn.
+    ``n_step`` = 1 gives ``sample``'s transitions."""
+    span = (n_step - 1) * stride
+    oldest = jnp.where(buf.size < buf.capacity, 0, buf.insert_at)
+    j = jax.random.randint(key, (batch_size,), 0, jnp.maximum(buf.size - span, 1))
+    rows = [(oldest + j + k * stride) % buf.capacity for k in range(n_step)]
+    take = lambda store, idx: jnp.take(store, idx, axis=0)  # noqa: E731
+    d = buf.data
+    first = jax.tree.map(lambda store: take(store, rows[0]), d)
+    ret = jnp.zeros((batch_size,), jnp.float32)
+    boot = first.discount
+    next_obs = first.next_obs
+    alive = jnp.ones((batch_size,), jnp.float32)
+    g = 1.0
+    for idx in rows:
+        r, disc, last = take(d.reward, idx), take(d.discount, idx), take(d.last, idx)
+        ret = ret + alive * g * r
+        boot = jnp.where(alive > 0, g * disc, boot)
+        next_obs = jnp.where((alive > 0)[:, None], take(d.next_obs, idx), next_obs)
+        alive = alive * (1.0 - last)
+        g = g * gamma
+    return Transition(first.obs, first.action, ret, boot, next_obs, first.last)
