@@ -33,6 +33,7 @@ import math
 import os
 import pathlib
 
+import mink
 import mujoco
 import numpy as np
 
@@ -71,26 +72,18 @@ class RobotModelError(PushjaxError, ValueError):
 # --- Franka's kinematics (numpy) ---------------------------------------------------------
 
 def rot_x(angle_rad: float) -> np.ndarray:
-    """4x4 homogeneous rotation about x."""
-    c, s = math.cos(angle_rad), math.sin(angle_rad)
-    T = np.eye(4)
-    T[1:3, 1:3] = [[c, -s], [s, c]]
-    return T
+    """4x4 homogeneous rotation about x (mink.SO3)."""
+    return mink.SE3.from_rotation(mink.SO3.from_x_radians(angle_rad)).as_matrix()
 
 
 def rot_z(angle_rad: float) -> np.ndarray:
-    """4x4 homogeneous rotation about z."""
-    c, s = math.cos(angle_rad), math.sin(angle_rad)
-    T = np.eye(4)
-    T[:2, :2] = [[c, -s], [s, c]]
-    return T
+    """4x4 homogeneous rotation about z (mink.SO3)."""
+    return mink.SE3.from_rotation(mink.SO3.from_z_radians(angle_rad)).as_matrix()
 
 
 def trans(x_m: float = 0.0, y_m: float = 0.0, z_m: float = 0.0) -> np.ndarray:
-    """4x4 homogeneous translation."""
-    T = np.eye(4)
-    T[:3, 3] = (x_m, y_m, z_m)
-    return T
+    """4x4 homogeneous translation, m."""
+    return mink.SE3.from_translation(np.array([x_m, y_m, z_m])).as_matrix()
 
 
 def mdh_transform(a_m: float, d_m: float, alpha_rad: float, theta_rad: float) -> np.ndarray:

@@ -10,6 +10,7 @@ Conventions
 from __future__ import annotations
 
 import cv2
+import mink
 import numpy as np
 
 from pushjax.geometry import rotation_angle, yaw_of
@@ -87,21 +88,18 @@ def yaw_from_T(T_a_b: np.ndarray) -> float:
 
 
 def rot_x(a: float) -> np.ndarray:
-    """3x3 rotation by ``a`` radians about x."""
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[1, 0, 0], [0, c, -s], [0, s, c]], dtype=np.float64)
+    """3x3 rotation by ``a`` radians about x (mink.SO3)."""
+    return mink.SO3.from_x_radians(a).as_matrix()
 
 
 def rot_y(a: float) -> np.ndarray:
-    """3x3 rotation by ``a`` radians about y."""
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]], dtype=np.float64)
+    """3x3 rotation by ``a`` radians about y (mink.SO3)."""
+    return mink.SO3.from_y_radians(a).as_matrix()
 
 
 def rot_z(a: float) -> np.ndarray:
-    """3x3 rotation by ``a`` radians about z."""
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]], dtype=np.float64)
+    """3x3 rotation by ``a`` radians about z (mink.SO3)."""
+    return mink.SO3.from_z_radians(a).as_matrix()
 
 
 def rotvec_to_R(rvec: np.ndarray) -> np.ndarray:
