@@ -4,7 +4,7 @@
 # an empty XLA cache (a fresh machine, for Warp also an empty kernel cache when the machine is
 # new); later seeds find the cache warm: their time to >= 95 % is the warm figure.
 # Usage: IMPL="--impl warp" bash bench/seeds.sh [SEEDS] [SECONDS_EACH] [extra train.py args]
-seeds=${1:-5}; secs=${2:-150}; shift 2 2>/dev/null; extra="$*"
+seeds=${1:-5}; secs=${2:-150}; shift $(( $# < 2 ? $# : 2 )); extra="$*"
 tag=$(echo "${IMPL:---impl jax}" | awk '{print $2}')
 export JAXCACHE=/tmp/jaxcache-$tag
 specs=()

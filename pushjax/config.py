@@ -254,6 +254,9 @@ class TrainConfig:
             raise ConfigError(f"--weight-decay must be >= 0, got {self.sac.weight_decay}")
         if self.sac.n_step < 1:
             raise ConfigError(f"--n-step must be >= 1, got {self.sac.n_step}")
+        if (self.sac.n_step - 1) * self.num_envs >= self.sac.min_replay_size:
+            raise ConfigError(f"--n-step {self.sac.n_step} needs --min-replay above (n_step - 1) x --num-envs = "
+                              f"{(self.sac.n_step - 1) * self.num_envs}")
         if self.algo == "brax":
             brax_lacks = [name for name, value, default in (
                 ("--alpha-init", self.sac.alpha_init, 1.0), ("--target-entropy", self.sac.target_entropy, None),

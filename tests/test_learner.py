@@ -178,6 +178,8 @@ def test_n_step_needs_enough_prefill():
     cfg = TrainConfig(num_envs=64, sac=SACConfig(n_step=3, min_replay_size=100))
     with pytest.raises(ConfigError, match="--n-step 3 needs --min-replay above"):
         lrn.layout(cfg, 1)
+    with pytest.raises(ConfigError, match="--n-step 3 needs --min-replay above"):  # --print-config says it too
+        cfg.validate()
 
 
 class _CountingEnv:
@@ -246,3 +248,17 @@ def test_paper_preset_is_update_to_data_one():
     assert cfg.env.task.progress_shaping_per_m == 0 and cfg.env.task.success_bonus == 0
     assert cfg.total_steps == 3_000_000 and cfg.sac.alpha == 0.2
 
+
+
+def test_a_restored_buffer_ends_every_environments_newest_episode_and_loads_old_saves():
+    import flax.serialization
+
+    from pushjax.training import checkpoint as ckpt
+    buf = _chain_buffer(steps=3, n_envs=2)  # 6 rows, full ring, insert_at 0: the newest rows are 4, 5
+    two = jax.tree.map(lambda x: np.stack([np.asarray(x)] * 2), buf)  # two devices
+    saved = flax.serialization.to_state_dict(two)
+    del saved["data"]["last"]  # as saved before the column existed
+    template = jax.tree.map(np.zeros_like, two)
+    out = replay.restore_state(template, saved, envs_per_device=2, restore=ckpt.restore)
+    assert np.asarray(out.data.last).tolist() == [[0, 0, 0, 0, 1, 1]] * 2
+    assert np.array_equal(np.asarray(out.data.reward), np.asarray(two.data.reward))

@@ -70,7 +70,7 @@ from pushjax.cli_args import Parser, UsageError, add_checkpoint, add_object, add
 from pushjax.config import TaskConfig
 from pushjax.errors import PushjaxError
 from pushjax.real.tags import TAG_THICKNESS_M as TARGET_TAG_THICKNESS_M
-from pushjax.real.tags import TARGET_TAG_ID, TARGET_TAG_SIZE_M
+from pushjax.real.tags import SIM_TAG_IDS, TARGET_TAG_ID, TARGET_TAG_SIZE_M
 
 from pushjax.real.deploy import (EXIT_ERROR, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, JOINT_LIMIT_MARGIN_RAD, FixedRateClock, RunConfig,
                                  RunConfigError, RunLog, RunResult, SafetyConfig, move_to_start, one_line, plot_run,
@@ -276,12 +276,10 @@ def _open_sim(args, task: TaskConfig, calib, robot_xml) -> _Session:
     import jax
     from pushjax.real.pose_source import CameraPoseSource, GroundTruthPoseSource, TagPoseEstimator, sim_object_tags
     clock = FixedRateClock(task.control_dt, realtime=not args.fast)
-    try:
-        setup = make_sim_setup(args.object, task, latency_ticks=args.latency_ticks, joint_noise_std=args.joint_noise,
-                               seed=args.seed, camera=args.perception == "camera", velocity_scale=args.velocity_scale,
-                               clock=clock.now, robot_xml=robot_xml, target_tag_id=args.target_tag)
-    except ValueError as exc:  # a target tag id that the simulated object's tags use already
-        raise CliError(f"--target-tag {args.target_tag}: {exc}") from None
+    setup = make_sim_setup(args.object, task, latency_ticks=args.latency_ticks, joint_noise_std=args.joint_noise,
+                           seed=args.seed, camera=args.perception == "camera", velocity_scale=args.velocity_scale,
+                           clock=clock.now, robot_xml=robot_xml, target_tag_id=args.target_tag,
+                           target_tag_size_m=args.target_tag_size)
     try:
         robot = setup.robot
         if args.perception == "camera":
@@ -324,7 +322,11 @@ def _load_franka_inputs(args, calib):
         raise CliError("--robot franka needs --intrinsics FILE and --object-tags FILE")
     intr = load_intrinsics(args.intrinsics)
     check_calibration_camera(args.calibration, intr)
-    return intr, load_object_tags(args.object_tags)
+    tags = load_object_tags(args.object_tags)
+    if args.target_tag is not None and args.target_tag in {t.tag_id for t in tags}:
+        raise CliError(f"--target-tag {args.target_tag} is also an object tag in {args.object_tags}: "
+                       "print the target tag with another id")
+    return intr, tags
 
 
 def _open_franka(args, task: TaskConfig, calib, robot_xml, intr, tags) -> _Session:
@@ -404,6 +406,9 @@ def _check_run_inputs(args) -> _RunInputs:
             raise CliError("give --target X Y or --target-tag ID, not both (the tag is the target on the robot)")
         if args.robot == "sim" and args.perception != "camera":
             raise CliError("--target-tag needs --perception camera (the tag is read from the camera image)")
+        if args.robot == "sim" and args.target_tag in SIM_TAG_IDS:
+            raise CliError(f"--target-tag {args.target_tag} is taken in the simulated scene (tags "
+                           f"{', '.join(map(str, SIM_TAG_IDS))} are on the object and hand): use e.g. {TARGET_TAG_ID}")
         if args.target_tag < 0 or not args.target_tag_size > 0:
             raise CliError(f"--target-tag takes a tag id >= 0 and --target-tag-size > 0 m, got "
                            f"{args.target_tag} and {args.target_tag_size}")

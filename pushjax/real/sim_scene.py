@@ -29,7 +29,8 @@ import mujoco
 import numpy as np
 
 from pushjax.real.perception import CameraIntrinsics, write_tag_texture_png
-from pushjax.real.tags import TAG_CELLS, TAG_MARGIN_CELLS, TAG_THICKNESS_M, TARGET_TAG_SIZE_M  # noqa: F401
+from pushjax.real.tags import (HAND_TAG_ID, OBJECT_TAG_ID, SIDE_TAG_IDS, TAG_CELLS, TAG_MARGIN_CELLS,  # noqa: F401
+                               TAG_THICKNESS_M, TARGET_TAG_SIZE_M)
 from pushjax.real.transforms import invert_T, make_T
 from pushjax.scene import BUILTIN_OBJECTS, Scene, _compile, build_scene, build_spec, object_rest_height, resolve_ids
 
@@ -143,8 +144,8 @@ def true_T_base_cam(model: mujoco.MjModel, data: mujoco.MjData, camera: str = CA
 
 
 def build_tagged_scene(object_name: str = "block", camera: CameraSpec = CameraSpec(),
-                       object_tag_id: int = 0, hand_tag_id: int = 1, hand_tag_size_m: float = 0.036,
-                       side_tags: bool = True, side_tag_ids: tuple[int, ...] = (2, 3, 4, 5),
+                       object_tag_id: int = OBJECT_TAG_ID, hand_tag_id: int = HAND_TAG_ID, hand_tag_size_m: float = 0.036,
+                       side_tags: bool = True, side_tag_ids: tuple[int, ...] = SIDE_TAG_IDS,
                        texture_px: int = 1024, texture_dir: str | None = None,
                        target_tag_id: int | None = None, target_tag_size_m: float = TARGET_TAG_SIZE_M) -> TaggedScene:
     """The pushjax scene for ``object_name`` with tags on the object and hand and a camera;

@@ -31,7 +31,7 @@ class SimSetup:
 def make_sim_setup(object_name: str = "block", task: TaskConfig = TaskConfig(), *, latency_ticks: int = 0,
                    joint_noise_std: float = 0.0, seed: int = 0, camera: bool = True, velocity_scale: float = 1.0,
                    clock=None, robot_xml: str | os.PathLike | None = None,
-                   target_tag_id: int | None = None) -> SimSetup:
+                   target_tag_id: int | None = None, target_tag_size_m: float | None = None) -> SimSetup:
     """SimFranka in the tagged scene, the mink controller and (optionally) the rendered camera.
 
     ``robot_xml``: the robot MJCF the controller uses (None: ``mjcf/panda.xml``); the simulated
@@ -43,7 +43,8 @@ def make_sim_setup(object_name: str = "block", task: TaskConfig = TaskConfig(), 
     from pushjax.real.pose_source import SimCamera
     from pushjax.real.robot import SimFranka
     from pushjax.real.sim_scene import build_tagged_scene
-    tagged = build_tagged_scene(object_name, target_tag_id=target_tag_id)
+    extra = {} if target_tag_size_m is None else {"target_tag_size_m": target_tag_size_m}
+    tagged = build_tagged_scene(object_name, target_tag_id=target_tag_id, **extra)
     robot = SimFranka(tagged.scene, EnvConfig(object_name=object_name, task=task), latency_ticks=latency_ticks,
                       joint_noise_std=joint_noise_std, seed=seed)
     try:

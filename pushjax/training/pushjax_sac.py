@@ -22,6 +22,7 @@ from pushjax.config import TrainConfig
 from pushjax.mjx_env import PushEnv
 from pushjax.training import checkpoint as ckpt
 from pushjax.training import learner as lrn
+from pushjax.training import replay
 from pushjax.wrappers import wrap_for_training
 
 
@@ -92,7 +93,8 @@ def run(cfg: TrainConfig, devices: int, steps: int, epochs: int, resume, sink, *
     if resume is not None:
         state = ckpt.restore(state, resume.learner_state, "learner state")
         if resume.replay_buffer is not None:  # saved by a run on the same number of devices
-            buffer_r = ckpt.restore(buffer_r, resume.replay_buffer, "replay buffer")
+            buffer_r = replay.restore_state(jax.device_get(buffer_r), resume.replay_buffer, plan.envs_per_device,
+                                            ckpt.restore)
         k_env = jax.random.fold_in(k_env, int(state.env_steps))  # fresh episodes, not a replay
     state_r = lrn.replicate(jax.tree.map(jnp.asarray, state), devices)
     buffer_r = jax.tree.map(jnp.asarray, buffer_r)

@@ -21,6 +21,7 @@ from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 
 class Transition(NamedTuple):
@@ -64,6 +65,24 @@ def insert(buf: ReplayBuffer, batch: Transition) -> ReplayBuffer:
     data = jax.tree.map(lambda store, x: jax.lax.dynamic_update_slice_in_dim(store, x.astype(store.dtype), at, 0),
                         buf.data, batch)
     return ReplayBuffer(data, (at + n) % cap, jnp.minimum(buf.size + n, cap))
+
+
+def restore_state(template: ReplayBuffer, saved: dict, envs_per_device: int, restore) -> ReplayBuffer:
+    """A saved replay buffer (state dict, leading device axis) restored into ``template`` with
+    ``restore`` (``checkpoint.restore``), ready for a resumed run: a buffer saved before the
+    ``last`` column existed gets one (no episode end known), and the newest row of every
+    environment is marked as an episode end, since the resumed run starts fresh episodes (an
+    n-step return must not run on into them; its next_obs is still the true next observation)."""
+    data = dict(saved.get("data", {}))
+    if "last" not in data:
+        data["last"] = np.zeros(np.shape(template.data.last), np.float32)
+    buf = restore(template, {**saved, "data": data}, "replay buffer")
+    last = np.array(buf.data.last)
+    cap = last.shape[-1]
+    for d in range(last.shape[0]):  # one ring per device
+        if int(np.asarray(buf.size)[d]) > 0:
+            last[d, (int(np.asarray(buf.insert_at)[d]) - envs_per_device + np.arange(envs_per_device)) % cap] = 1.0
+    return buf._replace(data=buf.data._replace(last=last))
 
 
 def sample(buf: ReplayBuffer, key: jax.Array, batch_size: int) -> Transition:
