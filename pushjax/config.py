@@ -198,6 +198,7 @@ class SACConfig:
     weight_decay: float = 0.0                # > 0: AdamW with this decoupled weight decay
     # n-step returns (FastTD3 uses 1-3): the critic's target sums n rewards of one environment's
     # own next transitions, cut at an episode end, then bootstraps; 1 = one-step SAC (the paper).
+    # The prefill is raised to n vectorized steps if --min-replay is smaller.
     n_step: int = 1
 
 
@@ -254,9 +255,6 @@ class TrainConfig:
             raise ConfigError(f"--weight-decay must be >= 0, got {self.sac.weight_decay}")
         if self.sac.n_step < 1:
             raise ConfigError(f"--n-step must be >= 1, got {self.sac.n_step}")
-        if (self.sac.n_step - 1) * self.num_envs >= self.sac.min_replay_size:
-            raise ConfigError(f"--n-step {self.sac.n_step} needs --min-replay above (n_step - 1) x --num-envs = "
-                              f"{(self.sac.n_step - 1) * self.num_envs}")
         if self.algo == "brax":
             brax_lacks = [name for name, value, default in (
                 ("--alpha-init", self.sac.alpha_init, 1.0), ("--target-entropy", self.sac.target_entropy, None),

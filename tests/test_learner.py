@@ -173,13 +173,12 @@ def test_one_step_n_step_sampling_is_plain_sampling():
         assert np.array_equal(np.asarray(x), np.asarray(y))
 
 
-def test_n_step_needs_enough_prefill():
-    from pushjax.config import ConfigError
-    cfg = TrainConfig(num_envs=64, sac=SACConfig(n_step=3, min_replay_size=100))
-    with pytest.raises(ConfigError, match="--n-step 3 needs --min-replay above"):
-        lrn.layout(cfg, 1)
-    with pytest.raises(ConfigError, match="--n-step 3 needs --min-replay above"):  # --print-config says it too
-        cfg.validate()
+def test_n_step_raises_the_prefill_to_n_steps():
+    small = TrainConfig(num_envs=64, sac=SACConfig(n_step=3, min_replay_size=100))
+    assert lrn.layout(small, 1).min_replay_per_device == 3 * 64
+    assert lrn.layout(small, 2).min_replay_per_device == 3 * 32           # per device
+    big = TrainConfig(num_envs=64, sac=SACConfig(n_step=3, min_replay_size=5000))
+    assert lrn.layout(big, 1).min_replay_per_device == 5000
 
 
 class _CountingEnv:

@@ -169,6 +169,11 @@ def test_task_options_and_presets_reach_the_config():
     fast = train.build_config(train.parser().parse_args(["--preset", "fast", "--num-envs", "128"])).validate()
     assert fast.num_envs == 128  # the command line overrides the preset
     assert fast.sac.grad_updates_per_step == 32 and fast.env.task.progress_shaping_per_m == 30.0
+    assert fast.sac.n_step == 3 and paper.sac.n_step == 1  # the paper: one-step SAC
+    brax = train.build_config(train.parser().parse_args(["--algo", "brax"])).validate()
+    assert brax.sac.n_step == 1  # Brax has no n-step: the preset's gives way, no error
+    explicit = train.build_config(train.parser().parse_args(["--n-step", "2"]))
+    assert explicit.sac.n_step == 2
 
 
 def test_critic_layer_norm_option_adds_layer_norm_to_the_critics_only():

@@ -170,7 +170,8 @@ def build_config(args):
         alpha_init=pick(args.alpha_init, sac_b.alpha_init),
         target_entropy=pick(args.target_entropy, sac_b.target_entropy),
         weight_decay=pick(args.weight_decay, sac_b.weight_decay),
-        n_step=pick(args.n_step, sac_b.n_step))
+        # --algo brax has no n-step returns: a preset's n-step gives way to one-step there
+        n_step=pick(args.n_step, 1 if pick(args.algo, base.algo) == "brax" else sac_b.n_step))
     task = dataclasses.replace(
         task_b, reward=args.reward, failure_penalty=pick(args.failure_penalty, task_b.failure_penalty),
         success_bonus=pick(args.success_bonus, task_b.success_bonus),

@@ -109,9 +109,6 @@ def layout(cfg: TrainConfig, devices: int, total_steps: int | None = None, epoch
     capacity = replay.ring_capacity(sac.replay_buffer_size // devices, n)
     if sac.batch_size > sac.replay_buffer_size:
         raise ConfigError(f"--batch-size ({sac.batch_size}) is larger than --buffer-size ({sac.replay_buffer_size})")
-    if (sac.n_step - 1) * n >= max(1, math.ceil(sac.min_replay_size / devices)):
-        raise ConfigError(f"--n-step {sac.n_step} needs --min-replay above (n_step - 1) x --num-envs = "
-                          f"{(sac.n_step - 1) * cfg.num_envs}")
     if sac.min_replay_size > sac.replay_buffer_size:
         raise ConfigError(f"--min-replay ({sac.min_replay_size}) is larger than --buffer-size "
                           f"({sac.replay_buffer_size}): training would never start")
@@ -120,7 +117,8 @@ def layout(cfg: TrainConfig, devices: int, total_steps: int | None = None, epoch
     max_steps = cfg.env.task.max_steps
     return Layout(devices=devices, envs_per_device=n, batch_per_device=sac.batch_size // devices,
                   capacity_per_device=capacity,
-                  min_replay_per_device=max(1, math.ceil(sac.min_replay_size / devices)),
+                  # n-step targets need n - 1 newer rows of every environment: prefill at least n steps
+                  min_replay_per_device=max(1, math.ceil(sac.min_replay_size / devices), sac.n_step * n),
                   steps_per_call=per_call, calls_per_epoch=math.ceil(iters / per_call),
                   eval_calls=math.ceil(max_steps / per_call),
                   eval_batches=max(1, math.ceil(cfg.eval_episodes / cfg.num_envs)))

@@ -6,7 +6,10 @@ command line replace single fields).
   gradient update per environment step (UTD 1): with 64 envs, 64 updates per vectorized step.
   ``UTD_ONE`` presets keep that ratio when ``--num-envs`` changes.
 * ``fast`` (the default): the measured best recipe (BENCHMARKS.md): 256 envs x 32 updates of batch
-  256 (UTD 1/8), 128x128 networks, critic LayerNorm, success bonus 50 and progress shaping 30/m.
+  256 (UTD 1/8), 128x128 networks, critic LayerNorm, 3-step returns, success bonus 50 and
+  progress shaping 30/m. 3-step returns since 2026-12-16 (seventh session): at 64 envs on the CPU
+  two of two seeds reached >= 95 % by 82k env steps with them, one of two without (the other
+  stayed at 0.00 to 102k); the GPU figures below were measured before, with one-step returns.
   Eq. 6 pays ~0 for leaning on the object, as much as for pushing it, so without shaping nothing
   but the rare success tells the learner to move it (README). On the arm that tracks, seed 0
   without LayerNorm stayed at 0 % for 641k steps and reached 100 % at 322k with it (CPU). On one
@@ -24,7 +27,7 @@ PRESETS: dict[str, TrainConfig] = {
     "fast": TrainConfig(
         num_envs=256, total_steps=600_000, epochs=15,
         sac=SACConfig(batch_size=256, grad_updates_per_step=32, learning_rate=1e-3, min_replay_size=4096,
-                      hidden_sizes=(128, 128), critic_layer_norm=True),
+                      hidden_sizes=(128, 128), critic_layer_norm=True, n_step=3),
         env=EnvConfig(task=TaskConfig(success_bonus=50.0, progress_shaping_per_m=30.0))),
     "smoke": TrainConfig(
         num_envs=16, total_steps=4_000, epochs=2, eval_episodes=8,
