@@ -42,8 +42,7 @@ class RandomizationConfig:
     Table 1 lists the object position as ``[(0.1, 0.2), (0.45, 0.55)] m``. We read it as
     x (forward) in (0.45, 0.55) m and y (lateral) in (0.10, 0.20) m in the robot base frame:
     0.45-0.55 m forward is the Panda's comfortable table reach, 0.1-0.2 m lateral keeps the
-    object beside the target line. The pair order in the paper is ambiguous; this reading is
-    the one the project issue prescribes.
+    object beside the target line. The pair order in the paper is ambiguous (NOTES.md).
     """
 
     mass_range_kg: tuple[float, float] = (0.2, 0.5)           # Table 1
