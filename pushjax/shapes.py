@@ -19,7 +19,6 @@ training draw. Round objects are many-sided meshes: MJX has no cylinder-box coll
 """
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import pathlib
@@ -205,12 +204,12 @@ def family_files(family_name: str, count: int, seed: int) -> list[pathlib.Path]:
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="python -m pushjax.shapes", description=__doc__.split("\n\n")[0],
-                                allow_abbrev=False)
+    from pushjax.cli_args import EXIT_USAGE, Parser, add_out, add_seed  # noqa: PLC0415
+    p = Parser(prog="python -m pushjax.shapes", description=__doc__.split("\n\n")[0])
     p.add_argument("--family", default="eval", help=f"one of {', '.join(FAMILIES)} (default eval)")
     p.add_argument("--count", type=int, default=10, help="shapes to generate (default 10)")
-    p.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
-    p.add_argument("--out", type=pathlib.Path, required=True, help="directory for the object files")
+    add_seed(p, what="the shapes' parameters", default=1)
+    add_out(p, what="directory for the object files", required=True)
     p.add_argument("--no-check", action="store_true", help="skip compiling each shape with the arena")
     args = p.parse_args(argv)
     try:
@@ -226,7 +225,7 @@ def main(argv=None) -> int:
                     raise ShapeFamilyError(f"generated {path.name} does not load: {exc}") from None
     except ShapeFamilyError as exc:
         print(f"error: {exc}", file=sys.stderr)
-        return 2
+        return EXIT_USAGE
     print(f"{len(paths)} objects in {args.out} (index: {args.out / 'shapes.json'})")
     return 0
 

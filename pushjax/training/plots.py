@@ -43,7 +43,8 @@ def plot_runs(run_dirs, out_png, labels=None, title=None, x_axis: str = "steps")
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    from pushjax.cli_args import Parser  # noqa: PLC0415
+    p = Parser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("runs", nargs="+", help="run directories (each with metrics.jsonl)")
     p.add_argument("--labels", nargs="+", help="one label per run")
     p.add_argument("--title")

@@ -102,7 +102,8 @@ def table(summaries: list[RunSummary], threshold: float) -> str:
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    from pushjax.cli_args import Parser  # noqa: PLC0415
+    p = Parser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("runs", nargs="+", help="run directories (each with metrics.jsonl)")
     p.add_argument("--threshold", type=float, default=0.95, help="success rate to time (default 0.95)")
     a = p.parse_args(argv)
