@@ -78,9 +78,7 @@ def test_target_and_target_tag_together_are_refused_on_the_robot(tmp_path, capsy
 @pytest.mark.slow
 def test_deploy_pushes_to_where_the_tag_lies(tmp_path, capsys):
     """The scripted pusher through the rendered camera, target from the tag laid at (0.52, -0.08)."""
-    from pushjax.real.deploy import FixedRateClock  # noqa: F401 (the CLI's clock)
     from pushjax.real.handeye import HandEyeCalibration
-    tagged, m, d = None, None, None
     tagged = sim_scene.build_tagged_scene("block")
     m = tagged.scene.model
     d = mujoco.MjData(m)
