@@ -50,3 +50,24 @@ def dummy_checkpoint(tmp_path_factory):
     normalizer = running_statistics.init_state(specs.Array((obs,), jnp.float32))
     return checkpoint.save(tmp_path_factory.mktemp("ckpt") / "dummy", cfg, (normalizer, params),
                            env_steps=0, epoch=0)
+
+
+@pytest.fixture
+def franka_files(tmp_path):
+    """``(object_tag_id) -> CLI args``: the calibration, camera intrinsics and object-tag files
+    that ``python -m pushjax.real run --robot franka`` reads, written under ``tmp_path``."""
+    import json
+
+    import numpy as np
+
+    from pushjax.real.handeye import HandEyeCalibration
+
+    def make(object_tag_id: int = 0) -> list[str]:
+        HandEyeCalibration(T_base_cam=np.eye(4)).save(tmp_path / "c.json")
+        (tmp_path / "intr.json").write_text(json.dumps({"fx": 500, "fy": 500, "cx": 319.5, "cy": 239.5,
+                                                        "width": 640, "height": 480}))
+        (tmp_path / "tags.json").write_text(json.dumps([{"tag_id": object_tag_id, "size_m": 0.03,
+                                                         "T_tag_object": np.eye(4).tolist(), "center_height_m": 0.04}]))
+        return ["--calibration", str(tmp_path / "c.json"), "--intrinsics", str(tmp_path / "intr.json"),
+                "--object-tags", str(tmp_path / "tags.json")]
+    return make

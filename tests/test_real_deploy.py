@@ -245,19 +245,12 @@ def test_no_camera():
         OpenCVCamera("/dev/does-not-exist", CameraIntrinsics.from_fovy(45, 640, 480))
 
 
-def test_franka_cli_without_franky(tmp_path, capsys):
+def test_franka_cli_without_franky(tmp_path, capsys, franka_files):
     import importlib.util
     if importlib.util.find_spec("franky") is not None:
         pytest.skip("franky installed")
-    from pushjax.real.handeye import HandEyeCalibration
-    HandEyeCalibration(T_base_cam=np.eye(4)).save(tmp_path / "c.json")
-    (tmp_path / "intr.json").write_text(json.dumps({"fx": 500, "fy": 500, "cx": 319.5, "cy": 239.5,
-                                                    "width": 640, "height": 480}))
-    (tmp_path / "tags.json").write_text(json.dumps([{"tag_id": 0, "size_m": 0.03, "T_tag_object": np.eye(4).tolist(),
-                                                     "center_height_m": 0.04}]))
-    rc = deploy_cli.main(["run", "--robot", "franka", "--calibration", str(tmp_path / "c.json"), "--intrinsics",
-                      str(tmp_path / "intr.json"), "--object-tags", str(tmp_path / "tags.json"),
-                      "--camera", "/dev/does-not-exist", "--out", str(tmp_path / "o")])
+    rc = deploy_cli.main(["run", "--robot", "franka", *franka_files(), "--camera", "/dev/does-not-exist",
+                          "--out", str(tmp_path / "o")])
     err = capsys.readouterr().err
     assert rc == 2 and ("no camera" in err or "pip install pushjax[franka]" in err)
 

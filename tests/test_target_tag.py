@@ -112,16 +112,9 @@ def test_a_bad_object_file_is_not_blamed_on_the_target_tag(tmp_path, capsys):
     assert rc == 2 and "--target-tag" not in err and "no.xml" in err
 
 
-def test_a_target_tag_id_shared_with_an_object_tag_is_refused_on_the_robot(tmp_path, capsys):
-    from pushjax.real.handeye import HandEyeCalibration
-    HandEyeCalibration(T_base_cam=np.eye(4)).save(tmp_path / "c.json")
-    (tmp_path / "intr.json").write_text(json.dumps({"fx": 500, "fy": 500, "cx": 319.5, "cy": 239.5,
-                                                    "width": 640, "height": 480}))
-    (tmp_path / "tags.json").write_text(json.dumps([{"tag_id": 6, "size_m": 0.03, "T_tag_object": np.eye(4).tolist(),
-                                                     "center_height_m": 0.04}]))
-    rc = deploy_cli.main(["run", "--robot", "franka", "--calibration", str(tmp_path / "c.json"), "--intrinsics",
-                          str(tmp_path / "intr.json"), "--object-tags", str(tmp_path / "tags.json"),
-                          "--target-tag", "6", "--out", str(tmp_path / "o")])
+def test_a_target_tag_id_shared_with_an_object_tag_is_refused_on_the_robot(tmp_path, capsys, franka_files):
+    rc = deploy_cli.main(["run", "--robot", "franka", *franka_files(object_tag_id=6), "--target-tag", "6",
+                          "--out", str(tmp_path / "o")])
     err = capsys.readouterr().err.strip()
     errors = [line for line in err.splitlines() if line.startswith("error:")]  # (after a calibration warning)
     assert rc == 2 and len(errors) == 1 and "also an object tag" in errors[0]
