@@ -7,9 +7,9 @@ command line replace single fields).
   ``UTD_ONE`` presets keep that ratio when ``--num-envs`` changes.
 * ``fast`` (the default): the measured best recipe (BENCHMARKS.md): 256 envs x 32 updates of batch
   256 (UTD 1/8), 128x128 networks, critic LayerNorm, 3-step returns, success bonus 50 and
-  progress shaping 30/m. 3-step returns since 2026-12-16 (seventh session): at 64 envs on the CPU
-  two of two seeds reached >= 95 % by 82k env steps with them, one of two without (the other
-  stayed at 0.00 to 102k); the GPU figures below were measured before, with one-step returns.
+  progress shaping 30/m. 3-step returns: at 64 envs on the CPU two of two seeds reached >= 95 %
+  by 82k env steps with them, one of two without (BENCHMARKS.md); the H100 figures below were
+  measured with one-step returns (``--n-step 1``).
   Eq. 6 pays ~0 for leaning on the object, as much as for pushing it, so without shaping nothing
   but the rare success tells the learner to move it (README). On the arm that tracks, seed 0
   without LayerNorm stayed at 0 % for 641k steps and reached 100 % at 322k with it (CPU). On one
