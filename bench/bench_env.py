@@ -43,6 +43,7 @@ def bench_mjx(n_envs: list[int], impl: str, reps: int, breakdown_at: int, varian
     from mujoco.mjx._src.collision_driver import collision
     from physics_variants import VARIANTS
     from pushjax import task
+    from pushjax import mjx_env
     from pushjax.config import EnvConfig
     from pushjax.mjx_env import PushEnv
     from pushjax.scene import build_scene
@@ -71,9 +72,8 @@ def bench_mjx(n_envs: list[int], impl: str, reps: int, breakdown_at: int, varian
                    compile_s=compile_s, device=str(jax.devices()[0].device_kind), variant=variant,
                    substeps=env.core.substeps, xla_flags=os.environ.get("XLA_FLAGS", ""))
         if impl == "warp":
-            import pushjax.mjx_env as me
-            row.update(naconmax_per_world=me.WARP_NACONMAX, njmax=me.WARP_NJMAX,
-                       graph_mode=me.WARP_GRAPH_MODE or "default")
+            row.update(naconmax_per_world=mjx_env.WARP_NACONMAX, njmax=mjx_env.WARP_NJMAX,
+                       graph_mode=mjx_env.WARP_GRAPH_MODE or "default")
         print(json.dumps(row), flush=True)  # before the breakdown, which compiles more
         rows.append(row)
         if n != breakdown_at:

@@ -17,6 +17,7 @@ import argparse
 import pathlib
 import sys
 
+from pushjax.config import BUILTIN_OBJECTS
 from pushjax.errors import PushjaxError
 
 EXIT_OK = 0
@@ -54,8 +55,8 @@ def add_checkpoint(group, *, default: str | None = None, scripted: bool = False)
 def add_object(group, *, what: str, default: str = "block") -> None:
     """``--object NAME|FILE``: a built-in object name or an object MJCF file."""
     group.add_argument("--object", default=default, metavar="NAME|FILE",
-                       help=f"{what}: a built-in name (block, triangle, circle, hexagon, square) or an "
-                            f"object .xml (default {default})")
+                       help=f"{what}: a built-in name ({', '.join(BUILTIN_OBJECTS)}) or an object .xml "
+                            f"(default {default})")
 
 
 def add_seed(group, *, what: str, default: int = 0) -> None:

@@ -19,6 +19,7 @@ from pushjax.atomic import atomic_write_json
 from pushjax.cli_args import (EXIT_INTERRUPTED, EXIT_USAGE, RUN_SUBDIRS, Parser, UsageError, add_checkpoint,
                               add_out, add_seed, resolve_checkpoint)
 from pushjax.config import BUILTIN_OBJECTS, TRAINING_OBJECT, UNSEEN_OBJECTS
+from pushjax.errors import first_line
 
 PROG = "eval.py"
 
@@ -121,7 +122,7 @@ def main(argv: list[str] | None = None) -> int:
     try:  # MuJoCo reads MUJOCO_GL when imported: decide before anything imports it
         choose_gl_backend() if args.video else check_gl_env()
     except VideoError as exc:
-        return _fail(_one_line(exc))
+        return _fail(first_line(exc))
     from pushjax.config import ConfigError
     from pushjax.scene import ObjectFileError
     from pushjax.training.checkpoint import CheckpointError
@@ -129,17 +130,12 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return run(args)
     except (UsageError, CheckpointError, ObjectFileError, ConfigError, VideoError) as exc:
-        return _fail(_one_line(exc))
+        return _fail(first_line(exc))
     except OSError as exc:  # unwritable output paths and the like
-        return _fail(f"{exc.strerror or exc}: {exc.filename}" if getattr(exc, "filename", None) else _one_line(exc))
+        return _fail(f"{exc.strerror or exc}: {exc.filename}" if getattr(exc, "filename", None) else first_line(exc))
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted; nothing written", file=sys.stderr)
         return EXIT_INTERRUPTED
-
-
-def _one_line(exc: BaseException) -> str:
-    lines = str(exc).strip().splitlines()
-    return lines[0] if lines else type(exc).__name__
 
 
 # --- input checks ---------------------------------------------------------------------------
@@ -264,7 +260,7 @@ def run(args) -> int:
         try:
             physics = f"mjx-{resolve_impl(args.impl)}"
         except (RuntimeError, ValueError) as exc:
-            raise UsageError(_one_line(exc)) from None
+            raise UsageError(first_line(exc)) from None
         sim = R.MjxRunner(args.impl)
     else:
         physics = "mujoco"

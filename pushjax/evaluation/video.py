@@ -16,7 +16,7 @@ import pathlib
 import sys
 import warnings
 
-from pushjax.errors import PushjaxError
+from pushjax.errors import PushjaxError, first_line
 
 CAMERA = "overview"
 WIDTH, HEIGHT = 480, 360
@@ -60,11 +60,6 @@ def choose_gl_backend() -> str:
     return os.environ.get("MUJOCO_GL", "")
 
 
-def _one_line(exc: BaseException) -> str:
-    text = str(exc).strip().splitlines()
-    return f"{type(exc).__name__}: {text[0]}" if text else type(exc).__name__
-
-
 def make_renderer(model, width: int = WIDTH, height: int = HEIGHT):
     """A ``mujoco.Renderer`` or VideoError with a one-line install hint."""
     import mujoco
@@ -75,7 +70,7 @@ def make_renderer(model, width: int = WIDTH, height: int = HEIGHT):
             r = mujoco.Renderer(model, height=height, width=width)
     except Exception as exc:  # ImportError / OSError / RuntimeError / mujoco.FatalError from GL setup
         gl = os.environ.get("MUJOCO_GL", "(unset)")
-        raise VideoError(f"cannot render video (MUJOCO_GL={gl}: {_one_line(exc)}); {INSTALL_HINT}") from None
+        raise VideoError(f"cannot render video (MUJOCO_GL={gl}: {first_line(exc, with_type=True)}); {INSTALL_HINT}") from None
     return r
 
 
@@ -92,7 +87,7 @@ def check_rendering(model) -> None:
     except VideoError:
         raise
     except Exception as exc:
-        raise VideoError(f"cannot render video ({_one_line(exc)}); {INSTALL_HINT}") from None
+        raise VideoError(f"cannot render video ({first_line(exc, with_type=True)}); {INSTALL_HINT}") from None
     finally:
         r.close()
 

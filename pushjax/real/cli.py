@@ -68,12 +68,12 @@ import numpy as np
 
 from pushjax.cli_args import Parser, UsageError, add_checkpoint, add_object, add_out, add_seed, resolve_checkpoint
 from pushjax.config import TaskConfig
-from pushjax.errors import PushjaxError
+from pushjax.errors import PushjaxError, first_line
 from pushjax.real.tags import TAG_THICKNESS_M as TARGET_TAG_THICKNESS_M
 from pushjax.real.tags import SIM_TAG_IDS, TARGET_TAG_ID, TARGET_TAG_SIZE_M
 
 from pushjax.real.deploy import (EXIT_ERROR, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, JOINT_LIMIT_MARGIN_RAD, FixedRateClock, RunConfig,
-                                 RunConfigError, RunLog, RunResult, SafetyConfig, move_to_start, one_line, plot_run,
+                                 RunConfigError, RunLog, RunResult, SafetyConfig, move_to_start, plot_run,
                                  run_loop, validate_run_config, validate_target)
 from pushjax.real.sim_setup import calibrate_sim, make_sim_setup
 
@@ -362,7 +362,7 @@ def _summary(res: RunResult | None, error: BaseException | None, args, target_xy
     """summary.json: the run's result, or the error that ended it before or during the loop."""
     if res is None:
         cause = "interrupted (Ctrl-C)" if isinstance(error, KeyboardInterrupt) else \
-            f"error: {one_line(error) if error is not None else 'no result'}"
+            f"error: {first_line(error, with_type=True) if error is not None else 'no result'}"
         res = RunResult(cause=cause, success=False, ticks=0, final_d2=None)
     return {**res.summary(), "checkpoint": args.checkpoint, "robot": args.robot, "object": args.object,
             "perception": args.perception, "robot_xml": args.robot_xml,
@@ -380,7 +380,7 @@ def _finish(log: RunLog, res: RunResult | None, error: BaseException | None, arg
         plot_run(log.ticks, pathlib.Path(args.out) / "fig12.png", title=title,
                  final_d2=res.final_d2 if res else None)
     except Exception as exc:  # noqa: BLE001 - the plot is a convenience
-        print(f"warning: could not write the plot: {one_line(exc)}", file=sys.stderr)
+        print(f"warning: could not write the plot: {first_line(exc, with_type=True)}", file=sys.stderr)
 
 
 @dataclass

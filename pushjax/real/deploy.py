@@ -176,11 +176,6 @@ class StopRequest(Exception):
         self.success = success
 
 
-def one_line(exc: BaseException) -> str:
-    """``Type: first line of the message`` (the exception's last traceback line, without the traceback)."""
-    return first_line(exc, with_type=True)
-
-
 # --- safety checks -------------------------------------------------------------------------
 
 def arm_joint_limits(controller) -> tuple[np.ndarray, np.ndarray]:
@@ -255,7 +250,7 @@ def _act(policy, obs, target) -> np.ndarray:
     try:
         action = np.clip(np.asarray(policy.act(obs, target), np.float64).reshape(-1), -1.0, 1.0)
     except Exception as exc:  # noqa: BLE001 - any policy failure stops the robot, cleanly
-        raise StopRequest(f"policy error: {one_line(exc)}") from None
+        raise StopRequest(f"policy error: {first_line(exc, with_type=True)}") from None
     if action.shape != (3,) or not np.all(np.isfinite(action)):
         raise StopRequest(f"policy returned an invalid action {action}")
     return action
@@ -442,7 +437,7 @@ def run_loop(robot, pose_source, controller, policy, task: TaskConfig, clock: Fi
         res.cause = f"perception error: {exc}"
     except Exception as exc:  # noqa: BLE001 - stop cleanly; the traceback goes to the event log
         import traceback
-        res.cause = f"unexpected error: {one_line(exc)}"
+        res.cause = f"unexpected error: {first_line(exc, with_type=True)}"
         log.event("error", echo=False, traceback=traceback.format_exc())
     finally:
         try:

@@ -29,7 +29,7 @@ import mujoco
 import numpy as np
 
 from pushjax.real.perception import CameraIntrinsics, write_tag_texture_png
-from pushjax.real.tags import (HAND_TAG_ID, OBJECT_TAG_ID, SIDE_TAG_IDS, TAG_CELLS, TAG_MARGIN_CELLS,  # noqa: F401
+from pushjax.real.tags import (HAND_TAG_ID, OBJECT_TAG_ID, SIDE_TAG_IDS, TAG_CELLS, TAG_MARGIN_CELLS,
                                TAG_THICKNESS_M, TARGET_TAG_SIZE_M)
 from pushjax.real.transforms import invert_T, make_T
 from pushjax.scene import BUILTIN_OBJECTS, Scene, _compile, build_scene, build_spec, object_rest_height, resolve_ids

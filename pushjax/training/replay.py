@@ -105,17 +105,15 @@ def sample_n_step(buf: ReplayBuffer, key: jax.Array, batch_size: int, n_step: in
     rows = [(oldest + j + k * stride) % buf.capacity for k in range(n_step)]
     take = lambda store, idx: jnp.take(store, idx, axis=0)  # noqa: E731
     d = buf.data
-    first = jax.tree.map(lambda store: take(store, rows[0]), d)
-    ret = jnp.zeros((batch_size,), jnp.float32)
-    boot = first.discount
-    next_obs = first.next_obs
-    alive = jnp.ones((batch_size,), jnp.float32)
+    ret = boot = jnp.zeros((batch_size,), jnp.float32)
+    next_obs = jnp.zeros((batch_size, d.next_obs.shape[-1]), d.next_obs.dtype)
+    alive = jnp.ones((batch_size,), jnp.float32)  # 0 once an episode end was included
     g = 1.0
     for idx in rows:
-        r, disc, last = take(d.reward, idx), take(d.discount, idx), take(d.last, idx)
-        ret = ret + alive * g * r
-        boot = jnp.where(alive > 0, g * disc, boot)
+        ret = ret + alive * g * take(d.reward, idx)
+        boot = jnp.where(alive > 0, g * take(d.discount, idx), boot)
         next_obs = jnp.where((alive > 0)[:, None], take(d.next_obs, idx), next_obs)
-        alive = alive * (1.0 - last)
+        alive = alive * (1.0 - take(d.last, idx))
         g = g * gamma
-    return Transition(first.obs, first.action, ret, boot, next_obs, first.last)
+    first = rows[0]
+    return Transition(take(d.obs, first), take(d.action, first), ret, boot, next_obs, take(d.last, first))
