@@ -63,7 +63,8 @@ class TaskConfig:
       d2: object-to-target distance in the table plane, m
       theta: end-effector yaw about world z relative to the neutral hand yaw, rad
       px, py: object CoM position, m;  ex, ey: pusher site position, m
-    With ``randomize_target`` the target ``[tx, ty]`` is appended (9 values).
+    With ``randomize_target`` the target ``[tx, ty]`` is appended (9 values); with
+    ``observe_object_yaw`` then ``[cos psi, sin psi]`` of the object's yaw psi (2 more).
 
     Action (paper Eq. 5): ``[dx, dy, dtheta]`` in [-1, 1]^3, scaled by ``max_dxy_m`` and
     ``max_dyaw_rad`` and added to the end-effector *target* pose each 20 Hz step.
@@ -80,6 +81,11 @@ class TaskConfig:
     max_dyaw_rad: float = 0.1                # 2 rad/s at most: under Franka's 2.5 rad/s
     target_xy_m: tuple[float, float] = (0.50, -0.10)  # a 20-30 cm push in -y
     randomize_target: bool = False
+    # Our addition, off by default (the paper's observation has no object orientation): append
+    # [cos psi, sin psi] of the object's yaw psi (its body x axis in the base frame; on the robot
+    # the AprilTag pose's yaw). On the block with one fixed target the policy does without it;
+    # on L shapes and offset centres of mass it is what tells the policy where the faces are.
+    observe_object_yaw: bool = False
     target_x_range_m: tuple[float, float] = (0.45, 0.55)
     target_y_range_m: tuple[float, float] = (-0.12, -0.05)
     pusher_start_xy_m: tuple[float, float] = (0.50, 0.30)   # behind the object, beside the table
@@ -135,7 +141,7 @@ class TaskConfig:
 
     @property
     def observation_size(self) -> int:
-        return 9 if self.randomize_target else 7
+        return 7 + 2 * self.randomize_target + 2 * self.observe_object_yaw
 
     @property
     def action_size(self) -> int:

@@ -54,10 +54,12 @@ def episode_key(seed: int, episode: int) -> jax.Array:
     return jax.random.split(k)[1]
 
 
-def task_config(reward: str, randomize_target: bool, max_steps: int | None) -> TaskConfig:
+def task_config(reward: str, randomize_target: bool, max_steps: int | None,
+                observe_object_yaw: bool = False) -> TaskConfig:
     """The TaskConfig of the constructor's options (ConfigError, one line, when invalid)."""
     task = TaskConfig()
     task = dataclasses.replace(task, reward=reward, randomize_target=bool(randomize_target),
+                               observe_object_yaw=bool(observe_object_yaw),
                                max_steps=task.max_steps if max_steps is None else int(max_steps))
     return task.validate()
 
@@ -68,18 +70,20 @@ class PandaPushEnv(gymnasium.Env):
     Options: ``reward`` "contact" (paper Eq. 6) or "baseline" (Eq. 7); ``object_name`` a
     built-in object (block, triangle, circle, hexagon, square) or the path of an object .xml;
     ``randomize_target`` draws the target per episode and appends it to the observation;
+    ``observe_object_yaw`` appends [cos, sin] of the object's yaw;
     ``max_steps`` the step limit per episode (default 100 = 5 s at 20 Hz).
     """
 
     metadata = {"render_modes": [], "render_fps": 20}
 
     def __init__(self, reward: str = "contact", object_name: str = TRAINING_OBJECT,
-                 randomize_target: bool = False, max_steps: int | None = None, render_mode: str | None = None):
+                 randomize_target: bool = False, max_steps: int | None = None, render_mode: str | None = None,
+                 observe_object_yaw: bool = False):
         if render_mode is not None:
             raise ValueError(f"render_mode {render_mode!r} is not supported: PandaPushEnv renders nothing "
                              "(use render_mode=None; eval.py --video renders episodes)")
         self.render_mode = None
-        task = task_config(reward, randomize_target, max_steps)
+        task = task_config(reward, randomize_target, max_steps, observe_object_yaw)
         self.sim = MujocoPushEnv(EnvConfig(object_name=str(object_name), task=task))
         self.task = task
         n = task.observation_size

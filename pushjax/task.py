@@ -34,6 +34,7 @@ class TaskView(NamedTuple):
     object_xy: object     # (2,) object centre of mass
     target_xy: object     # (2,) target position
     contact: ContactReading
+    object_yaw: object = 0.0  # () rad, heading of the object's body x axis (observe_object_yaw)
 
 
 def view_from_data(data, ids, target_xy, task: TaskConfig, contact: ContactReading, xp) -> TaskView:
@@ -48,6 +49,7 @@ def view_from_data(data, ids, target_xy, task: TaskConfig, contact: ContactReadi
         object_xy=xp.array(data.xipos[ids.object_body, :2]),
         target_xy=target_xy,
         contact=contact,
+        object_yaw=yaw_of(xp.reshape(data.xmat[ids.object_body], (3, 3)), xp),
     )
 
 
@@ -55,12 +57,16 @@ def view_from_data(data, ids, target_xy, task: TaskConfig, contact: ContactReadi
 # --- Observation (Eq. 4) -----------------------------------------------------------------
 
 def observe(view: TaskView, task: TaskConfig, xp):
-    """``[d1, d2, theta, px, py, ex, ey]`` (+ ``[tx, ty]`` when the target is randomized)."""
+    """``[d1, d2, theta, px, py, ex, ey]`` (+ ``[tx, ty]`` when the target is randomized,
+    + ``[cos psi, sin psi]`` of the object's yaw with ``observe_object_yaw``)."""
     d1 = xp.linalg.norm(view.object_xy - view.pusher_xy)
     d2 = xp.linalg.norm(view.target_xy - view.object_xy)
     parts = [xp.stack([d1, d2, view.pusher_yaw]), view.object_xy, view.pusher_xy]
     if task.randomize_target:
         parts.append(view.target_xy)
+    if task.observe_object_yaw:
+        psi = xp.asarray(view.object_yaw)
+        parts.append(xp.stack([xp.cos(psi), xp.sin(psi)]))
     return xp.concatenate(parts)
 
 
@@ -68,7 +74,8 @@ OBSERVATION_NAMES = ("d1", "d2", "theta", "px", "py", "ex", "ey")
 
 
 def observation_names(task: TaskConfig) -> tuple[str, ...]:
-    return OBSERVATION_NAMES + (("tx", "ty") if task.randomize_target else ())
+    return (OBSERVATION_NAMES + (("tx", "ty") if task.randomize_target else ())
+            + (("cos_psi", "sin_psi") if task.observe_object_yaw else ()))
 
 
 # --- Contact geometry (Fig. 4) -------------------------------------------------------------

@@ -82,6 +82,9 @@ def test_mjx_and_c_mujoco_agree_over_a_short_horizon(mjx_env):
     np.testing.assert_allclose(obs_m[5:7], obs_c[5:7], atol=1e-3)
     np.testing.assert_allclose(obs_m[2], obs_c[2], atol=1e-3)
     np.testing.assert_allclose(obs_m[3:5], obs_c[3:5], atol=6e-3)
+    # the object's yaw (observe_object_yaw), read from the body frame by both backends
+    yaw_m = jax.jit(lambda d: mjx_env._view(d, jnp.asarray(target)).object_yaw)(s.pipeline_state)
+    assert float(yaw_m) == pytest.approx(float(c.view().object_yaw), abs=2e-2)
 
 
 def test_shaping_term_is_logged_in_a_wrapped_rollout():

@@ -108,6 +108,14 @@ def test_randomized_target_is_appended_to_the_observation():
     assert e.sim.core.scene.object_name == "triangle" and e.task.reward == "baseline"
 
 
+def test_object_yaw_option_appends_cos_and_sin():
+    e = PandaPushEnv(observe_object_yaw=True)
+    obs, _ = e.reset(seed=1)
+    assert e.observation_space.shape == (9,) and obs.shape == (9,)
+    yaw = float(e.sim.view().object_yaw)
+    np.testing.assert_allclose(obs[7:], [np.cos(yaw), np.sin(yaw)], atol=1e-6)
+
+
 @pytest.mark.parametrize("kwargs,words", [
     (dict(reward="shaped"), "unknown reward 'shaped'"),
     (dict(render_mode="human"), "render_mode 'human' is not supported"),

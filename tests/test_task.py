@@ -1,6 +1,7 @@
 """Observation and reward on hand-built states, through real C MuJoCo contact sensors."""
 import math
 
+import jax
 import jax.numpy as jnp
 import mujoco
 import numpy as np
@@ -28,6 +29,25 @@ def test_observation_is_eq4_in_order():
 def test_randomized_target_is_appended():
     obs = task.observe(view(), TaskConfig(randomize_target=True), np)
     assert obs.shape == (9,) and tuple(obs[7:]) == pytest.approx(tuple(TARGET))
+
+
+def test_object_yaw_is_appended_last_as_cos_and_sin():
+    v = view()._replace(object_yaw=np.asarray(2.5))
+    obs = task.observe(v, TaskConfig(randomize_target=True, observe_object_yaw=True), np)
+    assert obs.shape == (11,) == (TaskConfig(randomize_target=True, observe_object_yaw=True).observation_size,)
+    assert tuple(obs[7:9]) == pytest.approx(tuple(TARGET))
+    assert tuple(obs[9:]) == pytest.approx((math.cos(2.5), math.sin(2.5)))
+    assert task.observation_names(TaskConfig(observe_object_yaw=True))[-2:] == ("cos_psi", "sin_psi")
+    assert task.observe(v, TaskConfig(), np).shape == (7,)  # the paper's observation ignores it
+
+
+def test_view_reads_the_objects_yaw_from_c_mujoco(c_env):
+    c_env.reset(jax.random.PRNGKey(0))
+    a = c_env.core.ids.object_qpos_adr
+    for yaw in (-2.8, -0.4, 0.0, 1.2, 3.0):
+        c_env.data.qpos[a + 3:a + 7] = [math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)]
+        mujoco.mj_forward(c_env.model, c_env.data)
+        assert float(c_env.view().object_yaw) == pytest.approx(yaw, abs=1e-9)
 
 
 def sensor_reading(point_xy, normal_xy, fn=5.0, ft2=0.0):

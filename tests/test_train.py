@@ -172,6 +172,9 @@ def test_task_options_and_presets_reach_the_config():
     assert fast.sac.n_step == 3 and paper.sac.n_step == 1  # the paper: one-step SAC
     brax = train.build_config(train.parser().parse_args(["--algo", "brax"])).validate()
     assert brax.sac.n_step == 1  # Brax has no n-step: the preset's gives way, no error
+    yaw = train.build_config(train.parser().parse_args(["--observe-object-yaw", "--randomize-target"]))
+    assert yaw.env.task.observe_object_yaw and yaw.env.task.observation_size == 11
+    assert not default.env.task.observe_object_yaw  # the paper's observation by default
     explicit = train.build_config(train.parser().parse_args(["--n-step", "2"]))
     assert explicit.sac.n_step == 2
 

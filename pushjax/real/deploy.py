@@ -376,7 +376,7 @@ def run_loop(robot, pose_source, controller, policy, task: TaskConfig, clock: Fi
                 raise StopRequest(f"stale pose ({age * 1000:.0f} ms old > {s.pose_timeout_s * 1000:.0f} ms)")
             q = robot.read_joints()
             check_joint_margin(q, q_lower, q_upper, s.joint_limit_margin_rad, "measured")
-            view = controller.view(q, last_pose.xy, target)
+            view = controller.view(q, last_pose.xy, target, last_pose.yaw)
             obs = task_lib.observe(view, task, np)
             d1, d2 = float(obs[0]), float(obs[1])
             res.final_d2 = d2
