@@ -102,3 +102,11 @@ def test_bad_mjcf_gives_clear_error(tmp_path):
         load_arm_model(bad)
     with pytest.raises(ControllerError, match="does not exist"):
         load_arm_model(tmp_path / "missing.xml")
+
+
+def test_view_carries_the_tag_yaw_into_an_object_yaw_observation(ctrl):
+    task = TaskConfig(randomize_target=True, observe_object_yaw=True)
+    v = ctrl.view(READY_Q, (0.5, 0.15), (0.5, -0.1), object_yaw=-2.2)
+    obs = task_lib.observe(v, task, np)
+    assert obs.shape == (11,)
+    np.testing.assert_allclose(obs[9:], [math.cos(-2.2), math.sin(-2.2)], atol=1e-12)

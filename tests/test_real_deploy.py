@@ -155,6 +155,31 @@ def test_workspace_clip(setup):
     assert "time limit" in res.cause
 
 
+class _Recorder:
+    """Stands still and keeps every observation it was given."""
+
+    def __init__(self):
+        self.obs = []
+
+    def act(self, obs, target):
+        self.obs.append(np.asarray(obs))
+        return np.zeros(3)
+
+
+def test_loop_gives_a_yaw_policy_the_tag_poses_yaw(setup):
+    import dataclasses
+
+    task = dataclasses.replace(TASK, observe_object_yaw=True)
+    target = _episode(setup)
+    clock = FixedRateClock(task.control_dt, realtime=False)
+    yaw = GroundTruthPoseSource(setup.robot, clock.now).get().yaw
+    pol = _Recorder()
+    run_loop(setup.robot, _Source(setup.robot, clock), setup.controller, pol, task, clock,
+             RunConfig(max_ticks=3, target_xy=target), RunLog(None, echo=False))
+    assert pol.obs and pol.obs[0].shape == (task.observation_size,)
+    np.testing.assert_allclose(pol.obs[0][-2:], [np.cos(yaw), np.sin(yaw)], atol=1e-6)
+
+
 class _CtrlC:
     def act(self, obs, target):
         raise KeyboardInterrupt
