@@ -258,3 +258,32 @@ def test_method_names_tell_runs_apart(tmp_path):
     assert method_name(str(tmp_path / "run-a" / "final")) == "run-a/final"
     assert method_name(str(tmp_path / "run-b" / "best")) == "run-b/best"
     assert method_name(str(tmp_path / "checkpoints" / "contact")) == "contact"
+
+
+def test_shipped_family_checkpoint_pushes_a_t_shape_to_random_targets():
+    """checkpoints/contact_family (11 observations: the target and the object's yaw appended) on
+    C MuJoCo, an evaluation-set T it never trained on, random targets."""
+    import pathlib
+
+    import jax
+    import numpy as np
+
+    from pushjax.config import MJCF_DIR, EnvConfig
+    from pushjax.mujoco_env import MujocoPushEnv
+    from pushjax.policy import load_policy
+
+    ckpt = pathlib.Path(__file__).resolve().parent.parent / "checkpoints" / "contact_family"
+    pol = load_policy(ckpt)
+    task = pol.checkpoint.config.env.task
+    assert task.observe_object_yaw and task.randomize_target and pol.checkpoint.observation_size == 11
+    env = MujocoPushEnv(EnvConfig(object_xml=str(MJCF_DIR / "objects" / "eval_set" / "eval04_T.xml"), task=task))
+    wins, targets = 0, set()
+    for i in range(3):
+        obs = env.reset(jax.random.fold_in(jax.random.PRNGKey(0), i))
+        targets.add(tuple(np.round(obs[7:9], 4)))
+        for _ in range(task.max_steps):
+            obs, done, info = env.step(np.asarray(pol.act(obs, None)))
+            if done:
+                break
+        wins += info.success
+    assert len(targets) == 3 and wins >= 2
