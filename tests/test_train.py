@@ -42,6 +42,17 @@ def test_smoke_run_writes_a_loadable_checkpoint(fixed_run):
     assert a.shape == (3,) and np.all(np.abs(a) <= 1.0)
 
 
+def test_first_metrics_row_breaks_the_startup_down(fixed_run):
+    d, res = fixed_run
+    first = res.records[0]
+    startup = first["startup_s"]
+    assert list(startup) == ["setup", "environment", "compile", "first_evaluation"]
+    assert all(v >= 0 for v in startup.values())
+    assert startup["compile"] >= sum(first["compile_s"].values()) - 0.05  # the programs' own compile times
+    assert sum(startup.values()) <= first["wall_s"] + 0.05  # the phases lie within the first row's wall time
+    assert "startup_s" not in res.records[1]
+
+
 def test_best_checkpoint_holds_the_best_evaluation(fixed_run):
     from pushjax.training import checkpoint as ckpt
     d, res = fixed_run

@@ -79,9 +79,35 @@ def build_learner(cfg: TrainConfig, devices: int, steps: int | None = None, epoc
                        env.action_size, plan)
 
 
-def run(cfg: TrainConfig, devices: int, steps: int, epochs: int, resume, sink, *, progress: bool = True) -> tuple:
+class StartupClock:
+    """Where the seconds before the first evaluation go (``startup_s`` of the first metrics row):
+    ``setup`` from ``started_at`` (process start: imports, JAX and device initialization) to the
+    learner's construction, ``environment`` (scene, MJX model, learner and replay-buffer
+    initialization), ``compile`` (tracing, lowering and compiling or loading the cached programs),
+    ``first_evaluation`` (the step-0 evaluation and its checkpoint)."""
+
+    def __init__(self, started_at: float | None):
+        self.last = time.time()
+        self.phases = {"setup": self.last - started_at if started_at is not None else 0.0}
+
+    def lap(self, name: str) -> None:
+        now = time.time()
+        self.phases[name] = now - self.last
+        self.last = now
+
+    def summary(self) -> dict:
+        return {k: round(v, 2) for k, v in self.phases.items()}
+
+    def line(self) -> str:
+        return "startup: " + ", ".join(f"{k.replace('_', ' ')} {v:.1f} s" for k, v in self.phases.items())
+
+
+def run(cfg: TrainConfig, devices: int, steps: int, epochs: int, resume, sink, *, progress: bool = True,
+        started_at: float | None = None) -> tuple:
     """Train ``steps`` env steps in ``epochs`` epochs, reporting to ``sink``; returns the final
-    (normalizer, policy) parameters."""
+    (normalizer, policy) parameters. ``started_at`` (``time.time()``) is the origin of the
+    startup breakdown (``StartupClock``)."""
+    clock = StartupClock(started_at)
     learner = build_learner(cfg, devices, steps, epochs)
     plan = learner.plan
     key = jax.random.PRNGKey(cfg.seed)
@@ -98,8 +124,11 @@ def run(cfg: TrainConfig, devices: int, steps: int, epochs: int, resume, sink, *
         k_env = jax.random.fold_in(k_env, int(state.env_steps))  # fresh episodes, not a replay
     state_r = lrn.replicate(jax.tree.map(jnp.asarray, state), devices)
     buffer_r = jax.tree.map(jnp.asarray, buffer_r)
+    jax.block_until_ready(buffer_r)
+    clock.lap("environment")
 
     program = Program(learner, state_r, _env_keys(k_env, plan), buffer_r)
+    clock.lap("compile")
     env_state = program.first_env_state
     compile_s = program.compile_s
     print(f"compiled in {sum(compile_s.values()):.1f} s (reset {compile_s['reset']:.1f} s, "
@@ -117,10 +146,12 @@ def run(cfg: TrainConfig, devices: int, steps: int, epochs: int, resume, sink, *
             total = st if total is None else jax.tree.map(jnp.add, total, st)
         return state_r, buffer_r, lrn.summarize(jax.device_get(total))
 
-    def report(state_r, buffer_r, metrics, train_s, epoch_steps, train_summary):
+    def report(state_r, buffer_r, metrics, train_s, epoch_steps, train_summary, startup=None):
         s = lrn.unreplicate(state_r)
         extra = {"compile_s": compile_s, "grad_steps": int(s.grad_steps),
                  "eval_episodes_run": int(metrics["episodes"])}
+        if startup is not None:
+            extra["startup_s"] = startup
         if train_summary is not None:
             extra.update(train_success_rate=train_summary.get("eval/episode_success", float("nan")),
                          train_return=train_summary.get("eval/episode_reward", float("nan")),
@@ -141,7 +172,9 @@ def run(cfg: TrainConfig, devices: int, steps: int, epochs: int, resume, sink, *
 
     start_epoch = sink.epoch + 1
     state_r, buffer_r, metrics = evaluate(state_r, buffer_r, start_epoch)
-    policy = report(state_r, buffer_r, metrics, 0.0, 0, None)
+    clock.lap("first_evaluation")  # before report() writes the step-0 checkpoint
+    policy = report(state_r, buffer_r, metrics, 0.0, 0, None, startup=clock.summary())
+    print(clock.line(), file=sys.stderr, flush=True)
     for epoch in range(start_epoch + 1, start_epoch + 1 + epochs):
         stats = program.zero_stats(learner, env_state)
         bar = _bar(plan.env_steps_per_epoch, f"epoch {epoch}/{cfg.epochs}", progress)

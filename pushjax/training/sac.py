@@ -131,7 +131,7 @@ def train(cfg: TrainConfig, run_dir: str | pathlib.Path, *, resume_dir: str | pa
         else:
             from pushjax.training import pushjax_sac  # noqa: PLC0415
             final_policy = pushjax_sac.run(cfg, devices, remaining_steps, remaining_epochs, resume, sink,
-                                           progress=not quiet)
+                                           progress=not quiet, started_at=logger.t0)
     finally:
         logger.close()
     final = sink.records[-1] if sink.records else {}
