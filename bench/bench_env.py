@@ -3,6 +3,7 @@
   python bench/bench_env.py --envs 64 1024 4096 8192 --impl jax --json out.json   # GPU (device run)
   python bench/bench_env.py --cpu-mujoco                                           # C MuJoCo, this CPU
   python bench/bench_env.py --envs 4096 --variants shipped ls4 nolimit --breakdown-at 0   # physics variants
+  python bench/bench_env.py --envs 1024 --impl warp --family-count 30             # a family scene
   XLA_FLAGS=... python bench/bench_env.py ...      # XLA flags are recorded in each row
 
 A control step = IK + 10 physics substeps + contact sensors + reward + observation.
@@ -38,7 +39,10 @@ def timeit(fn, *args, reps=10):
     return (time.perf_counter() - t) / reps
 
 
-def bench_mjx(n_envs: list[int], impl: str, reps: int, breakdown_at: int, variant: str = "shipped") -> list[dict]:
+def bench_mjx(n_envs: list[int], impl: str, reps: int, breakdown_at: int, variant: str = "shipped",
+              family_count: int = 0) -> list[dict]:
+    """``family_count`` 0: the block scene; N: the ``train`` family of N shapes (one active per
+    world, the others parked: what ``train.py --object-family train --family-count N`` steps)."""
     from mujoco import mjx
     from mujoco.mjx._src.collision_driver import collision
     from physics_variants import VARIANTS
@@ -46,13 +50,15 @@ def bench_mjx(n_envs: list[int], impl: str, reps: int, breakdown_at: int, varian
     from pushjax import mjx_env
     from pushjax.config import EnvConfig
     from pushjax.mjx_env import PushEnv
-    from pushjax.scene import build_scene
+    from pushjax.task_model import TaskModel
 
+    cfg = (EnvConfig(impl=impl, object_family="train", family_count=family_count) if family_count
+           else EnvConfig(impl=impl))
     rows = []
     for n in n_envs:
-        scene = build_scene("block")
+        scene = TaskModel._build_scene(cfg)
         VARIANTS[variant].apply(scene.model)
-        env = PushEnv(EnvConfig(impl=impl), scene=scene, max_worlds=n)
+        env = PushEnv(cfg, scene=scene, max_worlds=n)
         reset = jax.jit(jax.vmap(env.reset))
 
         def run(s, a):  # 10 control steps in one program: no per-step dispatch in the timing
@@ -70,7 +76,8 @@ def bench_mjx(n_envs: list[int], impl: str, reps: int, breakdown_at: int, varian
         dt = timeit(run, state, act, reps=reps) / 10
         row = dict(envs=n, impl=impl, control_steps_per_s=n / dt, ms_per_control_step=dt * 1e3,
                    compile_s=compile_s, device=str(jax.devices()[0].device_kind), variant=variant,
-                   substeps=env.core.substeps, xla_flags=os.environ.get("XLA_FLAGS", ""))
+                   substeps=env.core.substeps, xla_flags=os.environ.get("XLA_FLAGS", ""),
+                   family_count=family_count)
         if impl == "warp":
             row.update(naconmax_per_world=mjx_env.WARP_NACONMAX, njmax=mjx_env.WARP_NJMAX,
                        graph_mode=mjx_env.WARP_GRAPH_MODE or "default")
@@ -139,8 +146,12 @@ def main() -> int:
     p.add_argument("--warp-njmax", type=int, help="Warp constraint rows per world (default: pushjax.mjx_env)")
     p.add_argument("--warp-graph-mode", choices=("NONE", "JAX", "WARP", "WARP_STAGED", "WARP_STAGED_EX"),
                    help="CUDA graph capture mode of MJX-Warp (default: MJX's, WARP on a GPU)")
+    p.add_argument("--family-count", type=int, default=0, metavar="N",
+                   help="time the scene of --object-family train --family-count N (default 0: the block)")
     p.add_argument("--json", help="write the rows here")
     a = p.parse_args()
+    if a.family_count < 0 or a.family_count == 1:
+        p.error("--family-count must be 0 (the block) or >= 2")
     from pushjax import mjx_env
     for name, value in (("WARP_NACONMAX", a.warp_naconmax), ("WARP_NJMAX", a.warp_njmax),
                         ("WARP_GRAPH_MODE", a.warp_graph_mode)):
@@ -149,7 +160,8 @@ def main() -> int:
     if a.cpu_mujoco:
         rows = [bench_cpu_mujoco(2000)]
     else:
-        rows = [r for v in a.variants for r in bench_mjx(a.envs, a.impl, a.reps, a.breakdown_at, v)]
+        rows = [r for v in a.variants
+                for r in bench_mjx(a.envs, a.impl, a.reps, a.breakdown_at, v, a.family_count)]
     if a.json:
         with open(a.json, "w") as f:
             json.dump(rows, f, indent=2)

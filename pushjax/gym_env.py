@@ -12,7 +12,8 @@
 Needs the ``gym`` extra: ``pip install -e '.[gym]'``.
 
 Observation (float32, paper Eq. 4, base frame): ``[d1, d2, theta, px, py, ex, ey]`` in m and
-rad (``pushjax.config.TaskConfig``), with ``[tx, ty]`` (m) appended when ``randomize_target``.
+rad (``pushjax.config.TaskConfig``), with ``[tx, ty]`` (m) appended when ``randomize_target``
+and then ``[cos psi, sin psi]`` of the object's yaw when ``observe_object_yaw``.
 Action: ``[dx, dy, dtheta]`` in [-1, 1]^3, scaled to at most 2 cm and 0.1 rad per 50 ms step.
 One step is one 20 Hz control step: IK, then the physics substeps of 50 ms.
 

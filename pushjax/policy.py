@@ -66,11 +66,21 @@ class NeuralPolicy:
             ) from None
 
     def check_fits(self, task: TaskConfig) -> None:
+        """PolicyMismatchError unless the task's observation and action are the checkpoint's:
+        the sizes, and the observation's entries by name where the checkpoint records them (9
+        values are either the target or the object's yaw appended to Eq. 4)."""
         if task.observation_size != self.checkpoint.observation_size or task.action_size != self.checkpoint.action_size:
             raise PolicyMismatchError(
                 f"checkpoint {self.checkpoint.path} expects observations of size {self.checkpoint.observation_size} "
                 f"and actions of size {self.checkpoint.action_size}, but the task has "
                 f"{task.observation_size} and {task.action_size}")
+        from pushjax.task import observation_names  # noqa: PLC0415
+
+        names = self.checkpoint.meta.get("observation_names")
+        if names is not None and tuple(names) != observation_names(task):
+            raise PolicyMismatchError(
+                f"checkpoint {self.checkpoint.path} expects the observation [{', '.join(names)}], but the task "
+                f"gives [{', '.join(observation_names(task))}] (check --randomize-target / --observe-object-yaw)")
 
     def act(self, obs, target_xy=None):
         return np.asarray(self._one(jnp.asarray(obs, jnp.float32)))

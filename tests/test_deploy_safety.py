@@ -137,7 +137,7 @@ class _FreezeAfter:
 
 def _pusher_xy(robot, controller):
     """Pusher xy (m) from FK of the measured joints."""
-    return np.asarray(controller.view(robot.read_joints(), (0.0, 0.0), TARGET).pusher_xy, float)
+    return np.asarray(controller.view(robot.read_joints(), (0.0, 0.0), TARGET, 0.0).pusher_xy, float)
 
 
 # --- (a) object outside the object workspace -------------------------------------------------

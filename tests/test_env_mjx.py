@@ -69,6 +69,12 @@ def test_mjx_and_c_mujoco_agree_over_a_short_horizon(mjx_env):
     obs_c = c.reset(jax.random.split(key)[1])
     target = np.asarray(cfg.task.target_xy_m)
     np.testing.assert_allclose(np.asarray(s.obs), obs_c, atol=1e-4)
+    # the object's yaw (observe_object_yaw) at reset: the drawn yaw, on both backends
+    yaw_of_state = jax.jit(lambda d: mjx_env._view(d, jnp.asarray(target)).object_yaw)
+    drawn = float(c.params.object_yaw)
+    assert abs(drawn) > 1e-3
+    assert float(yaw_of_state(s.pipeline_state)) == pytest.approx(drawn, abs=1e-5)
+    assert float(c.view().object_yaw) == pytest.approx(drawn, abs=1e-6)  # the draw is float32
     for _ in range(10):
         a = scripted_action(obs_c, target, cfg.task, np)
         s = step(s, jnp.asarray(a, jnp.float32))
@@ -82,9 +88,8 @@ def test_mjx_and_c_mujoco_agree_over_a_short_horizon(mjx_env):
     np.testing.assert_allclose(obs_m[5:7], obs_c[5:7], atol=1e-3)
     np.testing.assert_allclose(obs_m[2], obs_c[2], atol=1e-3)
     np.testing.assert_allclose(obs_m[3:5], obs_c[3:5], atol=6e-3)
-    # the object's yaw (observe_object_yaw), read from the body frame by both backends
-    yaw_m = jax.jit(lambda d: mjx_env._view(d, jnp.asarray(target)).object_yaw)(s.pipeline_state)
-    assert float(yaw_m) == pytest.approx(float(c.view().object_yaw), abs=2e-2)
+    # ... and after the push, which turned the object (float32 vs float64 pushing drift as above)
+    assert float(yaw_of_state(s.pipeline_state)) == pytest.approx(float(c.view().object_yaw), abs=2e-2)
 
 
 def test_shaping_term_is_logged_in_a_wrapped_rollout():

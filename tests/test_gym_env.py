@@ -110,9 +110,10 @@ def test_randomized_target_is_appended_to_the_observation():
 
 def test_object_yaw_option_appends_cos_and_sin():
     e = PandaPushEnv(observe_object_yaw=True)
-    obs, _ = e.reset(seed=1)
+    obs, info = e.reset(seed=1)
     assert e.observation_space.shape == (9,) and obs.shape == (9,)
-    yaw = float(e.sim.view().object_yaw)
+    yaw = info["object_yaw"]  # the episode's drawn yaw (Table 1), not the view's own reading
+    assert abs(yaw) > 1e-3
     np.testing.assert_allclose(obs[7:], [np.cos(yaw), np.sin(yaw)], atol=1e-6)
 
 

@@ -61,7 +61,7 @@ def test_controller_respects_limits_and_holds_height(scale):
     q = c.solve(READY_Q, np.array([0.5, 0.3, task.pusher_height_m]), down_rotation(0.0, np))
     for k in range(40):
         action = np.array([np.sin(k), -1.0, np.cos(k)])
-        ee = task_lib.ee_target(c.view(q, (0.0, 0.0), (0.0, 0.0)), action, task, np)  # as the deploy loop
+        ee = task_lib.ee_target(c.view(q, (0.0, 0.0), (0.0, 0.0), 0.0), action, task, np)  # as the deploy loop
         q_new = c.step_to_pose(q, *c.target_pose(ee))
         assert np.all(np.abs(q_new - q) <= vmax * c.config.dt + 1e-9)
         assert np.all(q_new >= c.q_lower - 1e-9) and np.all(q_new <= c.q_upper + 1e-9)

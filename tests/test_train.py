@@ -168,6 +168,19 @@ def test_checkpoint_with_another_observation_size_is_rejected(fixed_run):
         load_policy(d / "final", TaskConfig(randomize_target=True))
 
 
+def test_checkpoint_with_the_same_size_but_other_observations_is_rejected():
+    """Nine values are either the target or the object's yaw appended to Eq. 4: a random-target
+    policy must not be fed cos/sin of the yaw as its target."""
+    import pathlib
+
+    from pushjax.policy import load_policy
+    from pushjax.training.checkpoint import CheckpointError
+    ckpt = pathlib.Path(__file__).resolve().parent.parent / "checkpoints" / "contact_random_target"
+    load_policy(ckpt, TaskConfig(randomize_target=True))  # its own observation: accepted
+    with pytest.raises(CheckpointError, match=r"expects the observation \[d1, .*tx, ty\].*cos_psi, sin_psi"):
+        load_policy(ckpt, TaskConfig(observe_object_yaw=True))
+
+
 def test_task_options_and_presets_reach_the_config():
     import train
 

@@ -369,9 +369,10 @@ class CartesianController:
         T[:3, :3], T[:3, 3] = R, p
         return T
 
-    def view(self, q, object_xy, target_xy, object_yaw: float = 0.0) -> task_lib.TaskView:
+    def view(self, q, object_xy, target_xy, object_yaw: float) -> task_lib.TaskView:
         """The task's view with the pusher from FK of ``q`` (no contact sensing); ``object_yaw``
-        in rad, base frame (read by policies trained with ``observe_object_yaw``)."""
+        in rad, base frame: the object pose's yaw (read by policies trained with
+        ``observe_object_yaw``; required, so that no caller feeds such a policy a yaw of 0)."""
         p, R = self.fk(q)
         return task_lib.TaskView(pusher_xy=p[:2], pusher_yaw=yaw_of(R, np) - self.task.neutral_yaw_rad,
                                  object_xy=np.asarray(object_xy, float), target_xy=np.asarray(target_xy, float),

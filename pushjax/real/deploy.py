@@ -421,7 +421,8 @@ def run_loop(robot, pose_source, controller, policy, task: TaskConfig, clock: Fi
             res.ik_ms.append((c4 - c3) * 1e3)
             log.tick({"tick": k, "t": t_tick, "d1": d1, "d2": d2, "action": action.tolist(),
                       "ee_target": [float(v) for v in ee_safe], "clipped": clipped,
-                      "object_xy": [float(v) for v in last_pose.xy], "pose_age_s": age, "lost_frames": lost,
+                      "object_xy": [float(v) for v in last_pose.xy], "object_yaw": float(last_pose.yaw),
+                      "pose_age_s": age, "lost_frames": lost,
                       "pusher_xy": [px, py], "theta": float(obs[2]), "q_cmd": q_cmd.tolist(),
                       "perceive_ms": perceive * 1e3, "policy_ms": (c3 - c2) * 1e3, "ik_ms": (c4 - c3) * 1e3,
                       "compute_ms": compute * 1e3})

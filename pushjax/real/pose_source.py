@@ -52,7 +52,9 @@ class PoseSource(Protocol):
 
 @dataclass(frozen=True)
 class ObjectTag:
-    """One tag mounted on the object."""
+    """One tag mounted on the object. The object frame's axes must be those of the object's
+    body in the training scene (its MJCF): the estimated yaw is that frame's x axis, which
+    policies trained with ``observe_object_yaw`` read (a rotated mount is a constant yaw error)."""
 
     tag_id: int
     size_m: float                     # black-square edge, m

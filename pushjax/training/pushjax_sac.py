@@ -80,11 +80,12 @@ def build_learner(cfg: TrainConfig, devices: int, steps: int | None = None, epoc
 
 
 class StartupClock:
-    """Where the seconds before the first evaluation go (``startup_s`` of the first metrics row):
-    ``setup`` from ``started_at`` (process start: imports, JAX and device initialization) to the
-    learner's construction, ``environment`` (scene, MJX model, learner and replay-buffer
-    initialization), ``compile`` (tracing, lowering and compiling or loading the cached programs),
-    ``first_evaluation`` (the step-0 evaluation and its checkpoint)."""
+    """Where the seconds before the first evaluation go (``startup_s`` of the first metrics row;
+    pushjax learner only): ``setup`` from ``started_at`` (process start: imports, JAX and device
+    initialization, and with ``--resume`` reading the checkpoint) to the learner's construction,
+    ``environment`` (scene, MJX model, learner and replay-buffer initialization), ``compile``
+    (tracing, lowering and compiling or loading the cached programs, and the first reset),
+    ``first_evaluation`` (the step-0 evaluation; its checkpoint is written after the lap)."""
 
     def __init__(self, started_at: float | None):
         self.last = time.time()
@@ -128,6 +129,7 @@ def run(cfg: TrainConfig, devices: int, steps: int, epochs: int, resume, sink, *
     clock.lap("environment")
 
     program = Program(learner, state_r, _env_keys(k_env, plan), buffer_r)
+    jax.block_until_ready(program.first_env_state)
     clock.lap("compile")
     env_state = program.first_env_state
     compile_s = program.compile_s
