@@ -39,8 +39,8 @@ WARP_NJMAX = 128     # constraint rows per world
 # for the largest batch the env will run in (``max_worlds``).
 # ``state.info`` entries that belong to one episode (a fresh reset replaces them).
 EPISODE_INFO_KEYS = ("rng", "target", "mass", "friction", "servo_pos", "servo_vel", "slot")
-# A family scene's parked objects rest on the table: each adds contacts and constraint rows.
-WARP_NACONMAX_PER_PARKED, WARP_NJMAX_PER_PARKED = 12, 48
+# A family scene's parked objects float out of reach (pushjax.task_model.PARK_LIFT_M): no contacts, no rows.
+WARP_NACONMAX_PER_PARKED, WARP_NJMAX_PER_PARKED = 0, 0
 # CUDA graph capture of MJX-Warp's kernels (a warp.JaxCallableGraphMode name: NONE, JAX, WARP, ...);
 # None keeps MJX's default (WARP on a GPU, JAX on the CPU). bench/bench_env.py --warp-graph-mode.
 WARP_GRAPH_MODE: str | None = None
@@ -147,8 +147,13 @@ class PushEnv(Env):
         return f"mjx-{self.impl}"
 
     def _model(self, mass, friction, slot=0):
-        f = randomization.object_physics(self._nominal, self.core.ids_for(slot), mass, friction, jnp)
-        return self.mx.replace(**f._asdict())
+        ids = self.core.ids_for(slot)
+        f = randomization.object_physics(self._nominal, ids, mass, friction, jnp)
+        if self.core.slots == 1:
+            return self.mx.replace(**f._asdict())
+        # a family: every object floats (gravity compensated) except the active one
+        gravcomp = jnp.asarray(self._mj_model.body_gravcomp).at[ids.object_body].set(0.0)
+        return self.mx.replace(body_gravcomp=gravcomp, **f._asdict())
 
     def _make_data(self):
         if self.impl == "warp":

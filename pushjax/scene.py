@@ -220,12 +220,15 @@ def family_body_name(k: int) -> str:
 def build_family_scene(paths: list, name: str) -> Scene:
     """One scene holding every object file of ``paths`` (a training family): slot k's body is
     ``family_body_name(k)``; the environment keeps one active per episode at the start pose and
-    parks the others on the table far from the arm (``pushjax.task_model``)."""
+    parks the others far from the arm, floating (``pushjax.task_model``)."""
     if not paths:
         raise ObjectFileError(f"object family {name}: no object files")
     spec = mujoco.MjSpec.from_file(str(ARENA_XML))
     for k, path in enumerate(paths):
         _attach_object(spec, resolve_object_path(str(path)), family_body_name(k), f"slot{k}/")
+        # Parked objects float (pushjax.task_model.PARK_LIFT_M): gravity compensated, except the
+        # episode's active object (PushEnv._model sets its compensation to 0).
+        spec.body(family_body_name(k)).gravcomp = 1.0
     model = _compile(spec, pathlib.Path(paths[0]))
     ids = resolve_ids(model)
     bodies = np.array([model.body(family_body_name(k)).id for k in range(len(paths))])

@@ -21,8 +21,11 @@ from pushjax.ik import PandaKinematics
 from pushjax.scene import Scene, build_family_scene, build_scene, object_nominal_friction, object_rest_height
 
 READY_Q = np.array(franka.READY_Q)
-# A family scene's inactive objects rest on the table here, beyond the arm's reach (m, base frame).
-PARK_X_M, PARK_Y0_M, PARK_DY_M = 1.5, -1.0, 0.25
+# A family scene's inactive objects are parked here, beyond the arm's reach (m, base frame),
+# floating PARK_LIFT_M above their resting height: their gravity is compensated
+# (``body_gravcomp`` 1, the active object's 0 per episode: ``PushEnv._model``), so they touch
+# nothing and add no contacts or constraint rows to the physics.
+PARK_X_M, PARK_Y0_M, PARK_DY_M, PARK_LIFT_M = 1.5, -1.0, 0.25, 0.3
 FAMILY_KEY = 7919  # fold_in constant of the per-episode object choice
 
 
@@ -138,7 +141,8 @@ class TaskModel:
         if self.slots > 1:  # the active object at the start pose, the others parked (jax only)
             qpos = qpos.at[self.ids.arm_qpos_adr].set(q_arm)
             for k, adr in enumerate(self.ids.slot_qpos_adr):
-                parked = jnp.array([PARK_X_M, PARK_Y0_M + PARK_DY_M * k, self.rest_height, 1.0, 0.0, 0.0, 0.0])
+                parked = jnp.array([PARK_X_M, PARK_Y0_M + PARK_DY_M * k, self.rest_height + PARK_LIFT_M,
+                                    1.0, 0.0, 0.0, 0.0])
                 qpos = qpos.at[int(adr):int(adr) + 7].set(jnp.where(params.slot == k, obj, parked))
             return qpos
         if xp is np:

@@ -1,12 +1,12 @@
 """Training on a family of shapes: one MJX scene holding several objects, one active per
-episode at the start pose, the others parked on the table out of reach."""
+episode at the start pose, the others parked out of reach, floating (gravity compensated)."""
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
 from pushjax.config import ConfigError, EnvConfig, TrainConfig
-from pushjax.task_model import PARK_X_M, TaskModel
+from pushjax.task_model import PARK_LIFT_M, PARK_X_M, TaskModel
 
 FAMILY = EnvConfig(object_family="train", family_count=3, impl="warp")
 
@@ -43,6 +43,27 @@ def test_each_episode_pushes_one_object_and_parks_the_others(family_env):
     for e, k in enumerate(np.asarray(s.info["slot"])):
         parked = [j for j in range(3) if j != k]
         assert np.all(still[e, parked, 0] > PARK_X_M - 0.05)
+
+
+def test_parked_objects_float_still_and_only_the_active_one_feels_gravity(family_env):
+    """Parked objects are gravity compensated (no contacts: they cost the physics nothing); the
+    episode's active object is not: lifted 3 cm, it falls back onto the table."""
+    env, reset, step = family_env
+    s = reset(jax.random.split(jax.random.PRNGKey(1), 8))
+    slots, adr = np.asarray(s.info["slot"]), env.core.ids.slot_qpos_adr
+    q = np.asarray(s.pipeline_state.qpos).copy()
+    for e, k in enumerate(slots):
+        q[e, int(adr[k]) + 2] += 0.03
+    s = s.replace(pipeline_state=s.pipeline_state.replace(qpos=jnp.asarray(q)))
+    for _ in range(10):  # 0.5 s, the arm holding still: no episode ends
+        s = step(s, jnp.zeros((8, 3)))
+    assert np.array_equal(np.asarray(s.info["slot"]), slots)
+    z = np.asarray(s.pipeline_state.xipos)[:, env.core.ids.slot_bodies, 2]
+    rest = env.core.rest_height
+    for e, k in enumerate(slots):
+        assert z[e, k] == pytest.approx(rest, abs=2e-3)                          # fell back onto the table
+        parked = [j for j in range(3) if j != k]
+        np.testing.assert_allclose(z[e, parked], rest + PARK_LIFT_M, atol=1e-5)  # still floating
 
 
 def test_the_c_mujoco_env_refuses_a_family_scene():
