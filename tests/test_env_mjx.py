@@ -125,7 +125,10 @@ def test_a_scripted_push_reads_as_contact_on_c_mujoco():
             touching += info.contact
         if done:
             break
-    assert pushing >= 10 and touching >= 0.9 * pushing
+    # Over the whole step, (nearly) every pushing step reads contact; a last-substep reading gave
+    # about half. Not all: after a hard hit the object may coast a step or two ahead of the pusher
+    # (seen on C MuJoCo 4.1, whose push diverges chaotically from 4.0's after 12 identical steps).
+    assert pushing >= 10 and touching >= 0.8 * pushing
 
 
 def test_warp_solver_iteration_warnings_are_off_buffer_warnings_on(mjx_env):
