@@ -45,5 +45,5 @@ def test_deploy_takes_a_training_run_directory_as_checkpoint(dummy_checkpoint, t
     from pushjax.real.cli import _task_and_policy
     run = tmp_path / "run"
     shutil.copytree(dummy_checkpoint, run / "best")
-    task, policy = _task_and_policy(str(run))
+    task, policy, _ = _task_and_policy(str(run))
     assert f"using {run / 'best'}" in capsys.readouterr().err and task.observation_size == 7

@@ -318,7 +318,7 @@ def _stage_joint_limit(session):
     (_stage_joint_limit, _Const([0, 0, 0]), "joint limit"),
 ], ids=["object_out", "frozen", "policy_error", "joint_limit"])
 def test_cli_safety_stop_writes_summary_and_fails(tmp_path, capsys, monkeypatch, stage, policy, cause):
-    monkeypatch.setattr(deploy_cli, "_task_and_policy", lambda checkpoint: (TASK, policy))
+    monkeypatch.setattr(deploy_cli, "_task_and_policy", lambda checkpoint: (TASK, policy, None))
     real_open = deploy_cli._open_sim
 
     def open_staged(*a, **k):

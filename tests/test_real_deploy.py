@@ -180,6 +180,26 @@ def test_loop_gives_a_yaw_policy_the_tag_poses_yaw(setup):
     np.testing.assert_allclose(pol.obs[0][-2:], [np.cos(yaw), np.sin(yaw)], atol=1e-6)
 
 
+def test_loop_warns_when_a_yaw_policy_starts_at_an_unseen_yaw(setup):
+    import dataclasses
+
+    task = dataclasses.replace(TASK, observe_object_yaw=True)
+    target = _episode(setup)
+    clock = FixedRateClock(task.control_dt, realtime=False)
+    yaw = GroundTruthPoseSource(setup.robot, clock.now).get().yaw
+
+    def warnings_for(trained):
+        log = RunLog(None, echo=False)
+        run_loop(setup.robot, _Source(setup.robot, clock), setup.controller, _Recorder(), task, clock,
+                 RunConfig(max_ticks=2, target_xy=target, trained_yaw_range_rad=trained), log)
+        return [e for e in log.events if e["event"] == "warning"]
+
+    assert warnings_for((yaw - 0.1, yaw + 0.1)) == []                          # a start like training's
+    (w,) = warnings_for((yaw + 1.0, yaw + 1.2))                                # 1 rad away from them
+    assert "yaw" in w["message"] and "training" in w["message"]
+    assert warnings_for(None) == []                                            # no range: no check
+
+
 class _CtrlC:
     def act(self, obs, target):
         raise KeyboardInterrupt

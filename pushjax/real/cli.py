@@ -91,15 +91,16 @@ class CliError(PushjaxError):
 
 
 def _task_and_policy(checkpoint: str):
+    """(task, policy, the object yaws its training episodes started from (rad) or None)."""
     from pushjax.policy import load_policy
     if checkpoint == "scripted":
         task = TaskConfig()
-        return task, load_policy("scripted", task)
+        return task, load_policy("scripted", task), None
     from pushjax.training import checkpoint as ckpt
     checkpoint = resolve_checkpoint(checkpoint)  # a training run directory: its best/ (else final/, last/)
     c = ckpt.load(checkpoint)
     task = c.config.env.task
-    return task, load_policy(checkpoint, task)
+    return task, load_policy(checkpoint, task), tuple(c.config.env.randomization.object_yaw_range_rad)
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -398,7 +399,7 @@ def _check_run_inputs(args) -> _RunInputs:
     """Load and check the policy, target, robot model, run settings and calibration; every
     failure is a one-line error raised before anything is opened or moved."""
     from pushjax.real.handeye import HandEyeCalibration
-    task, policy = _task_and_policy(args.checkpoint)
+    task, policy, trained_yaws = _task_and_policy(args.checkpoint)
     if args.target is not None:
         validate_target(args.target, task)
     if args.target_tag is not None:
@@ -416,7 +417,8 @@ def _check_run_inputs(args) -> _RunInputs:
     safety = SafetyConfig(workspace_x_m=task.ee_x_range_m, workspace_y_m=task.ee_y_range_m,
                           pose_timeout_s=args.pose_timeout, max_lost_frames=args.max_lost_frames,
                           velocity_scale=args.velocity_scale, joint_limit_margin_rad=args.joint_limit_margin)
-    cfg = RunConfig(max_ticks=args.max_ticks, target_xy=tuple(args.target) if args.target else None, safety=safety)
+    cfg = RunConfig(max_ticks=args.max_ticks, target_xy=tuple(args.target) if args.target else None, safety=safety,
+                    trained_yaw_range_rad=trained_yaws)
     validate_run_config(cfg, task)
     calib = None
     if args.perception == "camera" or args.robot == "franka":

@@ -97,6 +97,13 @@ class RunConfig:
     target_xy: tuple[float, float] | None = None        # default: the task's target
     success_radius_m: float | None = None               # default: the task's (2 cm)
     safety: SafetyConfig = field(default_factory=SafetyConfig)
+    # Object yaws (rad) the policy's training episodes started from (its RandomizationConfig). With a
+    # policy that observes the object's yaw, a start more than START_YAW_MARGIN_RAD outside them is
+    # logged as a "warning" event: the policy has rarely seen that orientation. None: no check.
+    trained_yaw_range_rad: tuple[float, float] | None = None
+
+
+START_YAW_MARGIN_RAD = 0.35  # ~20 deg: pushes turn the object this much within training episodes
 
 
 class RunConfigError(PushjaxError, ValueError):
@@ -196,6 +203,16 @@ def check_joint_margin(q, q_lower, q_upper, margin_rad: float, what: str) -> Non
         i = int(np.argmax(close))
         raise StopRequest(f"joint limit: {what} joint{i + 1} at {q[i]:.3f} rad is within {margin_rad:.3f} rad of its "
                           f"limits [{q_lower[i]:.4f}, {q_upper[i]:.4f}] rad")
+
+
+def _warn_unseen_start_yaw(yaw: float, task: TaskConfig, cfg: RunConfig, log) -> None:
+    if not task.observe_object_yaw or cfg.trained_yaw_range_rad is None:
+        return
+    lo, hi = cfg.trained_yaw_range_rad
+    if not lo - START_YAW_MARGIN_RAD <= yaw <= hi + START_YAW_MARGIN_RAD:
+        log.event("warning", message=(
+            f"the object starts at yaw {yaw:.2f} rad; the policy observes the yaw and its training "
+            f"episodes started within [{lo:.2f}, {hi:.2f}] rad: turn the object nearer to that"))
 
 
 def check_object_workspace(object_xy, task: TaskConfig) -> None:
@@ -386,6 +403,8 @@ def run_loop(robot, pose_source, controller, policy, task: TaskConfig, clock: Fi
             if not (s.workspace_x_m[0] - m <= px <= s.workspace_x_m[1] + m
                     and s.workspace_y_m[0] - m <= py <= s.workspace_y_m[1] + m):
                 raise StopRequest(f"end effector left the workspace at ({px:.3f}, {py:.3f}) m")
+            if k == 0:
+                _warn_unseen_start_yaw(last_pose.yaw, task, cfg, log)
             if frozen.update(pose, d1):
                 raise StopRequest(frozen.cause)
             if d2 < radius:
