@@ -39,8 +39,6 @@ WARP_NJMAX = 128     # constraint rows per world
 # for the largest batch the env will run in (``max_worlds``).
 # ``state.info`` entries that belong to one episode (a fresh reset replaces them).
 EPISODE_INFO_KEYS = ("rng", "target", "mass", "friction", "servo_pos", "servo_vel", "slot")
-# A family scene's parked objects float out of reach (pushjax.task_model.PARK_LIFT_M): no contacts, no rows.
-WARP_NACONMAX_PER_PARKED, WARP_NJMAX_PER_PARKED = 0, 0
 # CUDA graph capture of MJX-Warp's kernels (a warp.JaxCallableGraphMode name: NONE, JAX, WARP, ...);
 # None keeps MJX's default (WARP on a GPU, JAX on the CPU). bench/bench_env.py --warp-graph-mode.
 WARP_GRAPH_MODE: str | None = None
@@ -130,6 +128,7 @@ class PushEnv(Env):
         if self.impl == "warp":
             self.mx = _quiet_solver_warnings(self.mx)
         self._nominal = randomization.nominal_fields(self.mx)
+        self._gravcomp = jnp.asarray(m.body_gravcomp)  # a family's: 1 on every object (pushjax.scene)
         self._metric_names = metric_names(cfg)
         self._sensor_adr = tuple(int(a) for a in self.core.ids.contact_sensor_adr)
 
@@ -152,15 +151,14 @@ class PushEnv(Env):
         if self.core.slots == 1:
             return self.mx.replace(**f._asdict())
         # a family: every object floats (gravity compensated) except the active one
-        gravcomp = jnp.asarray(self._mj_model.body_gravcomp).at[ids.object_body].set(0.0)
-        return self.mx.replace(body_gravcomp=gravcomp, **f._asdict())
+        return self.mx.replace(body_gravcomp=self._gravcomp.at[ids.object_body].set(0.0), **f._asdict())
 
     def _make_data(self):
         if self.impl == "warp":
-            parked = self.core.slots - 1
-            return mjx.make_data(self._mj_model, impl="warp",
-                                 naconmax=(WARP_NACONMAX + WARP_NACONMAX_PER_PARKED * parked) * self.max_worlds,
-                                 njmax=WARP_NJMAX + WARP_NJMAX_PER_PARKED * parked)
+            # A family's parked objects float out of reach (pushjax.task_model.PARK_LIFT_M): they
+            # add no contacts or constraint rows, so the pools are the one-object scene's.
+            return mjx.make_data(self._mj_model, impl="warp", naconmax=WARP_NACONMAX * self.max_worlds,
+                                 njmax=WARP_NJMAX)
         return mjx.make_data(self.mx)
 
     def _view(self, d, target_xy, reading=None, slot=0):
