@@ -13,6 +13,7 @@ OUT=${OUT:-/tmp/out}; mkdir -p "$OUT"
 summary() {
   name=$1
   grep -v "^WARNING\|warp" /tmp/runs/$name.log | tail -4 | tee -a $OUT/suite.log
+  grep "^startup:\|^compiled in" /tmp/runs/$name.log | tee -a $OUT/suite.log
   python3 - "$name" <<'PY' | tee -a $OUT/suite.log
 import json, sys
 try:
