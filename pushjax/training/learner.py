@@ -322,10 +322,34 @@ def policy_params(s: LearnerState) -> tuple:
     return s.normalizer, s.policy_params
 
 
-def make_programs(learner: Learner) -> tuple[Callable, Callable]:
-    """(reset, chunk) as pmap-ed programs over the layout's devices. ``reset(keys)`` takes
-    (devices, envs_per_device, 2) keys; ``chunk`` donates its env state, buffer and stats."""
-    reset = jax.pmap(learner.env.reset, axis_name=AXIS)
-    chunk = jax.pmap(learner.chunk, axis_name=AXIS, donate_argnums=(1, 2, 3))
-    return reset, chunk
+def device_mapped(fn: Callable, devices: int) -> Callable:
+    """``fn`` (one device's arrays) over device-stacked arrays (leading axis ``devices``), as a
+    ``shard_map`` over the first ``devices`` local devices with ``fn``'s collectives on ``AXIS``.
+    Unlike ``pmap`` this is a plain function that ``jax.jit`` and ``jax.export`` take
+    (``pushjax.training.program_cache``); with one device it is what ``pmap`` lowers to."""
+    import numpy as np  # noqa: PLC0415
+    from jax.sharding import Mesh, PartitionSpec  # noqa: PLC0415
 
+    mesh = Mesh(np.array(jax.local_devices()[:devices]), (AXIS,))
+
+    def per_device(*args):
+        out = fn(*jax.tree.map(lambda x: x[0], args))
+        return jax.tree.map(lambda x: x[None], out)
+
+    return jax.shard_map(per_device, mesh=mesh, in_specs=PartitionSpec(AXIS), out_specs=PartitionSpec(AXIS),
+                         check_vma=False)
+
+
+def make_programs(learner: Learner) -> tuple[Callable, Callable]:
+    """(reset, chunk) over device-stacked arrays, not yet jitted. ``reset(keys)`` takes
+    (devices, envs_per_device, 2) keys; jit ``chunk`` with its env state, buffer and stats
+    donated (``CHUNK_DONATED``). One process: ``device_mapped`` (exportable). Several processes
+    (``jax.distributed``): ``jax.pmap``, whose axis spans every process's devices."""
+    devices = learner.plan.devices
+    if jax.process_count() > 1:
+        return (jax.pmap(learner.env.reset, axis_name=AXIS),
+                jax.pmap(learner.chunk, axis_name=AXIS, donate_argnums=CHUNK_DONATED))
+    return device_mapped(learner.env.reset, devices), device_mapped(learner.chunk, devices)
+
+
+CHUNK_DONATED = (1, 2, 3)  # chunk(state, env_state, buffer, stats, evaluating): env state, buffer, stats

@@ -39,19 +39,35 @@ def _bar(total: int, desc: str, enabled: bool):
 
 
 class Program:
-    """The compiled reset and chunk programs of one learner, with their compile seconds."""
+    """The compiled reset and chunk programs of one learner, with their compile seconds.
+
+    The chunk program goes through ``pushjax.training.program_cache`` (a warm start loads the
+    traced program instead of tracing the physics again) on MJX-JAX in one process with the
+    compile cache on; ``chunk_source`` says whether it came from there."""
 
     def __init__(self, learner: lrn.Learner, state, env_keys, buffer):
+        from pushjax.training import program_cache  # noqa: PLC0415
+
         reset, chunk = lrn.make_programs(learner)
         t = time.perf_counter()
-        self.reset = reset.lower(env_keys).compile()
+        self.reset = (reset if jax.process_count() > 1 else jax.jit(reset)).lower(env_keys).compile()
         self.compile_reset_s = time.perf_counter() - t
         env_state = self.reset(env_keys)
         stats = self.zero_stats(learner, env_state)
         flag = jnp.zeros((learner.plan.devices,), bool)
-        t = time.perf_counter()
-        self.chunk = chunk.lower(state, env_state, buffer, stats, flag).compile()
-        self.compile_chunk_s = time.perf_counter() - t
+        args = (state, env_state, buffer, stats, flag)
+        cache_dir = jax.config.jax_compilation_cache_dir or None
+        if jax.process_count() > 1:
+            t = time.perf_counter()
+            self.chunk = chunk.lower(*args).compile()
+            self.compile_chunk_s, self.chunk_source = time.perf_counter() - t, "traced"
+        else:
+            if getattr(learner.env, "impl", "jax") != "jax" or not program_cache.enabled(cache_dir):
+                cache_dir = None  # MJX-Warp registers its kernels while tracing: trace every run
+            compiled = program_cache.compile_program(
+                chunk, args, out_like=args[:4], donate_argnums=lrn.CHUNK_DONATED, name="chunk",
+                parts=program_parts(learner), cache_dir=cache_dir)
+            self.chunk, self.compile_chunk_s, self.chunk_source = compiled.call, compiled.seconds, compiled.source
         self.learner = learner
         self.first_env_state = env_state
         self.train_flag = flag
@@ -64,7 +80,22 @@ class Program:
 
     @property
     def compile_s(self) -> dict:
+        """Seconds per program (with the program cache a hit's chunk time is a load and compile)."""
         return {"reset": round(self.compile_reset_s, 2), "chunk": round(self.compile_chunk_s, 2)}
+
+
+def program_parts(learner: lrn.Learner) -> tuple[str, ...]:
+    """What decides the chunk program besides the source and the arguments' shapes: the env and
+    SAC settings and the layout fields the program reads (not the seed or the run length)."""
+    import json  # noqa: PLC0415
+
+    from pushjax.config import to_dict  # noqa: PLC0415
+
+    p = learner.plan
+    return (json.dumps(to_dict(learner.cfg.env), sort_keys=True, default=str),
+            json.dumps(to_dict(learner.cfg.sac), sort_keys=True, default=str),
+            f"{p.devices},{p.envs_per_device},{p.batch_per_device},{p.min_replay_per_device},{p.steps_per_call}",
+            type(learner.env).__name__)
 
 
 def _env_keys(key, plan: lrn.Layout):
@@ -115,7 +146,7 @@ def run(cfg: TrainConfig, devices: int, steps: int, epochs: int, resume, sink, *
     k_init, k_env, k_eval = jax.random.split(key, 3)
     # Several hosts (jax.distributed): identical learner state everywhere, own episodes per host.
     k_env, k_eval = (jax.random.fold_in(k, jax.process_index()) for k in (k_env, k_eval))
-    state = learner.init(k_init)
+    state = jax.jit(learner.init)(k_init)  # one program, not a few hundred eager ops
     buffer_r = lrn.replicate(learner.init_buffer(), devices)
     if resume is not None:
         state = ckpt.restore(state, resume.learner_state, "learner state")
@@ -134,7 +165,7 @@ def run(cfg: TrainConfig, devices: int, steps: int, epochs: int, resume, sink, *
     env_state = program.first_env_state
     compile_s = program.compile_s
     print(f"compiled in {sum(compile_s.values()):.1f} s (reset {compile_s['reset']:.1f} s, "
-          f"training/evaluation program {compile_s['chunk']:.1f} s); {plan.devices} device(s) x "
+          f"training/evaluation program {compile_s['chunk']:.1f} s, {program.chunk_source}); {plan.devices} device(s) x "
           f"{plan.envs_per_device} envs, {plan.calls_per_epoch} calls x {plan.steps_per_call} steps per epoch",
           file=sys.stderr, flush=True)
 
@@ -150,7 +181,7 @@ def run(cfg: TrainConfig, devices: int, steps: int, epochs: int, resume, sink, *
 
     def report(state_r, buffer_r, metrics, train_s, epoch_steps, train_summary, startup=None):
         s = lrn.unreplicate(state_r)
-        extra = {"compile_s": compile_s, "grad_steps": int(s.grad_steps),
+        extra = {"compile_s": compile_s, "program_source": program.chunk_source, "grad_steps": int(s.grad_steps),
                  "eval_episodes_run": int(metrics["episodes"])}
         if startup is not None:
             extra["startup_s"] = startup

@@ -1,0 +1,116 @@
+"""The program cache (``pushjax.training.program_cache``): a stored program is loaded without
+tracing, computes what the traced one computes, and any change to what decides it is a miss."""
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from pushjax.config import SACConfig, TrainConfig
+from pushjax.training import learner as lrn
+from pushjax.training import program_cache as pc
+from pushjax.training import replay
+
+UPDATES = 4
+
+
+def _toy():
+    cfg = TrainConfig(num_envs=4, sac=SACConfig(batch_size=32, hidden_sizes=(16, 16), alpha=0.1,
+                                                replay_buffer_size=512, min_replay_size=32))
+    learner = lrn.Learner(cfg, None, obs_size=2, action_size=3, plan=lrn.layout(cfg, 1))
+    rng = np.random.default_rng(0)
+    n = 256
+    obs = rng.uniform(-1, 1, (n, 2)).astype(np.float32)
+    act = rng.uniform(-1, 1, (n, 3)).astype(np.float32)
+    buf = replay.insert(replay.init(n, 2, 3), replay.Transition(
+        obs, act, -np.sum(act ** 2, axis=1).astype(np.float32), np.zeros(n, np.float32), obs, np.ones(n, np.float32)))
+    state = lrn.replicate(learner.init(jax.random.PRNGKey(0)), 1)  # optax / flax / brax pytrees
+    keys = jax.random.split(jax.random.PRNGKey(1), 1)
+    return learner, (state, lrn.replicate(buf, 1), keys)
+
+
+def _program(learner, traces):
+    """SAC updates through the device map (collectives on the devices axis), counting traces."""
+    def many(s, buf, key):
+        traces.append(1)
+
+        def body(s, k):
+            k1, k2 = jax.random.split(k)
+            return learner.update(s, replay.sample(buf, k1, 32), k2)
+        return jax.lax.scan(body, s, jax.random.split(key, UPDATES))
+    return lrn.device_mapped(many, 1)
+
+
+def _compile(tmp_path, parts=("a",), traces=None):
+    learner, args = _toy()
+    traces = [] if traces is None else traces
+    out_like = (args[0], jnp.zeros((1, UPDATES, 3)))
+    got = pc.compile_program(_program(learner, traces), args, out_like=out_like, name="toy", parts=parts,
+                             cache_dir=str(tmp_path))
+    return got, args, traces
+
+
+def _leaves(tree):
+    return [np.asarray(x) for x in jax.tree.leaves(tree)]
+
+
+def test_a_stored_program_is_loaded_without_tracing_and_computes_the_same(tmp_path):
+    first, args, traces = _compile(tmp_path)
+    assert first.source == "traced" and len(traces) == 1
+    assert len(list((tmp_path / "programs").glob("toy-*.exported"))) == 1
+    second, _, traces2 = _compile(tmp_path)
+    assert second.source == "cache" and traces2 == []  # the Python function never ran
+    a, b = first.call(*args), second.call(*args)
+    assert jax.tree.structure(a) == jax.tree.structure(b)
+    for x, y in zip(_leaves(a), _leaves(b)):
+        np.testing.assert_array_equal(x, y)
+    learner, _ = _toy()
+    plain = jax.jit(_program(learner, []))(*args)  # and what jax.jit computes, bit for bit
+    for x, y in zip(_leaves(plain), _leaves(b)):
+        np.testing.assert_array_equal(x, y)
+    assert int(b[0].grad_steps[0]) == UPDATES
+
+
+def test_different_settings_are_a_miss(tmp_path):
+    _compile(tmp_path, parts=("a",))
+    other, _, traces = _compile(tmp_path, parts=("b",))
+    assert other.source == "traced" and len(traces) == 1
+    assert len(list((tmp_path / "programs").glob("toy-*.exported"))) == 2
+
+
+def test_an_unreadable_entry_is_traced_again(tmp_path):
+    _compile(tmp_path)
+    (entry,) = (tmp_path / "programs").glob("toy-*.exported")
+    entry.write_bytes(b"not a program")
+    again, args, traces = _compile(tmp_path)
+    assert again.source.startswith("traced (unreadable cache entry") and len(traces) == 1
+    assert int(again.call(*args)[0].grad_steps[0]) == UPDATES
+
+
+def test_without_a_cache_directory_nothing_is_stored(tmp_path):
+    learner, args = _toy()
+    got = pc.compile_program(_program(learner, []), args, out_like=(args[0], jnp.zeros((1, UPDATES, 3))),
+                             name="toy", cache_dir=None)
+    assert got.source == "traced" and not (tmp_path / "programs").exists()
+
+
+def test_the_source_digest_follows_package_and_scene_files(tmp_path, monkeypatch):
+    (tmp_path / "pushjax").mkdir()
+    (tmp_path / "mjcf").mkdir()
+    (tmp_path / "pushjax" / "a.py").write_text("x = 1\n")
+    (tmp_path / "mjcf" / "scene.xml").write_text("<mujoco/>\n")
+    monkeypatch.setattr(pc, "ROOT", tmp_path)
+    digests = []
+    for change in (None, ("pushjax/a.py", "x = 2\n"), ("mjcf/scene.xml", "<mujoco model='b'/>\n")):
+        if change:
+            (tmp_path / change[0]).write_text(change[1])
+        pc.source_digest.cache_clear()
+        digests.append(pc.source_digest())
+    pc.source_digest.cache_clear()
+    assert len(set(digests)) == 3
+
+
+@pytest.mark.parametrize("setting,expected", [("", True), ("0", False), ("off", False), ("1", True)])
+def test_the_cache_follows_the_compile_cache_and_its_switch(monkeypatch, setting, expected):
+    monkeypatch.setenv("PUSHJAX_PROGRAM_CACHE", setting)
+    assert pc.enabled("/some/dir") is expected
+    assert pc.enabled(None) is False
