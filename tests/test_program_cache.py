@@ -114,3 +114,40 @@ def test_the_cache_follows_the_compile_cache_and_its_switch(monkeypatch, setting
     monkeypatch.setenv("PUSHJAX_PROGRAM_CACHE", setting)
     assert pc.enabled("/some/dir") is expected
     assert pc.enabled(None) is False
+
+
+E2E = """
+import json, sys
+import jax
+jax.config.update("jax_compilation_cache_dir", sys.argv[2])
+jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
+from pushjax.config import EnvConfig, SACConfig, TaskConfig, TrainConfig
+from pushjax.training import sac
+cfg = TrainConfig(env=EnvConfig(impl="jax", task=TaskConfig(max_steps=3)), num_envs=2, total_steps=8, epochs=1,
+                  eval_episodes=2, steps_per_call=2,
+                  sac=SACConfig(batch_size=4, min_replay_size=4, hidden_sizes=(8, 8), replay_buffer_size=64))
+out = []
+for run in ("a", "b"):
+    res = sac.train(cfg, sys.argv[1] + run, quiet=True)
+    out.append({"source": res.records[0]["program_source"],
+                "returns": [r["mean_return"] for r in res.records], "d2": [r["final_distance_m"] for r in res.records]})
+print(json.dumps(out))
+"""
+
+
+def test_the_mjx_training_program_round_trips_through_the_cache(tmp_path):
+    """MJX-JAX's whole training program (physics, IK, reward, SAC) exports, and the loaded one
+    trains and evaluates exactly like the traced one (a second run of the same configuration)."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    env = dict(os.environ, JAX_PLATFORMS="cpu", PUSHJAX_PROGRAM_CACHE="1")
+    res = subprocess.run([sys.executable, "-c", E2E, str(tmp_path / "run"), str(tmp_path / "xla")], env=env,
+                         capture_output=True, text=True, timeout=900,
+                         cwd=os.path.dirname(os.path.dirname(__file__)))
+    assert res.returncode == 0, res.stderr[-3000:]
+    first, second = json.loads(res.stdout.strip().splitlines()[-1])
+    assert first["source"] == "traced" and second["source"] == "cache"
+    assert first["returns"] == second["returns"] and first["d2"] == second["d2"]
