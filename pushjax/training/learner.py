@@ -27,7 +27,8 @@ Differences from Brax's ``sac.train`` (``--algo brax``), on purpose:
 * a fixed entropy coefficient is a plain setting (``SACConfig.alpha``), no patched loss;
 * the whole learner state is a flax struct, saved with ``flax.serialization`` (msgpack).
 
-Several devices: the program is ``jax.pmap``-ed; each device steps ``num_envs / devices``
+Several devices: the program is mapped over the devices (``device_mapped``: ``shard_map`` over
+the local devices; several processes: ``jax.pmap``); each device steps ``num_envs / devices``
 environments into its own buffer and samples ``batch_size / devices`` transitions; gradients
 and normalizer statistics are averaged across devices, so the parameters stay identical.
 """
@@ -48,7 +49,7 @@ from pushjax.config import ConfigError, SACConfig, TrainConfig
 from pushjax.training import replay
 from pushjax.training.networks import make_networks
 
-AXIS = "devices"  # pmap axis name
+AXIS = "devices"  # the device axis of the collectives (shard_map / pmap)
 
 
 class LearnerState(flax.struct.PyTreeNode):
@@ -150,7 +151,7 @@ class Learner:
         self.opt = _optimizer(cfg.sac)
         self.target_entropy = target_entropy(cfg.sac, action_size)
         self.learn_alpha = cfg.sac.alpha is None
-        self.axis = AXIS  # the program is always pmap-ed (one device: the collectives are no-ops)
+        self.axis = AXIS  # the program is always device-mapped (one device: the collectives are no-ops)
         self.metric_keys: tuple[str, ...] = ()  # set by init_stats from the env's episode metrics
 
     # -- state ----------------------------------------------------------------------------
