@@ -258,3 +258,6 @@ def test_algo_brax_still_trains_with_a_fixed_alpha(tmp_path):
     state = saved_learner_state(tmp_path / "last")
     assert float(np.exp(np.asarray(state["alpha_params"]))) == pytest.approx(0.2, rel=1e-6)
     assert load_policy(tmp_path / "final", TINY_TASK).act(np.zeros(7, np.float32)).shape == (3,)
+    startup = res.records[0]["startup_s"]  # Brax's startup breakdown, first row only
+    assert list(startup) == ["setup", "environment", "compile_and_first_evaluation"]
+    assert all(v >= 0 for v in startup.values()) and "startup_s" not in res.records[1]

@@ -8,6 +8,9 @@ learner bootstraps through them.
 """
 from __future__ import annotations
 
+import sys
+import time
+
 from pushjax.training import brax_hooks  # installs the jax shim before brax is imported
 from pushjax.training.networks import network_factory
 
@@ -18,18 +21,30 @@ from pushjax.mjx_env import PushEnv
 from pushjax.wrappers import wrap_for_training
 
 
-def run(cfg: TrainConfig, devices: int, steps: int, epochs: int, resume, sink) -> tuple:
+def run(cfg: TrainConfig, devices: int, steps: int, epochs: int, resume, sink,
+        started_at: float | None = None) -> tuple:
     """Train ``steps`` env steps in ``epochs`` epochs, reporting to ``sink``; returns the final
-    (normalizer, policy) parameters."""
+    (normalizer, policy) parameters. The first record's ``startup_s`` splits the seconds before
+    Brax's first evaluation into ``setup`` (from ``started_at``, the process start), ``environment``
+    (the scene and MJX model) and ``compile_and_first_evaluation`` (inside ``sac.train``: Brax
+    compiles and runs its programs there without telling them apart)."""
     from pushjax.training.sac import replicas_identical  # noqa: PLC0415
 
+    t_setup = time.time()
     env = PushEnv(cfg.env, max_worlds=max(cfg.num_envs // devices, cfg.eval_episodes))
+    t_env = time.time()
     sac = cfg.sac
     with brax_hooks.sac_hooks(sac.alpha, resume.learner_state if resume else None) as recorder:
         def progress(step: int, metrics: dict) -> None:
             # Brax reports its evaluation before training as step 0, even when resuming.
             if recorder.training_state is None:
-                sink(step, metrics)
+                now = time.time()
+                startup = {"setup": round(t_setup - started_at, 2) if started_at is not None else 0.0,
+                           "environment": round(t_env - t_setup, 2),
+                           "compile_and_first_evaluation": round(now - t_env, 2)}
+                print("startup: " + ", ".join(f"{k.replace('_', ' ')} {v:.1f} s" for k, v in startup.items()),
+                      file=sys.stderr, flush=True)
+                sink(step, metrics, extra={"startup_s": startup})
                 return
             extra = {"devices_in_sync": replicas_identical(recorder.param_trees())} if devices > 1 else {}
             state = recorder.unreplicated()

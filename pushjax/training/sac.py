@@ -127,7 +127,8 @@ def train(cfg: TrainConfig, run_dir: str | pathlib.Path, *, resume_dir: str | pa
     try:
         if cfg.algo == "brax":
             from pushjax.training import brax_sac  # noqa: PLC0415
-            final_policy = brax_sac.run(cfg, devices, remaining_steps, remaining_epochs, resume, sink)
+            final_policy = brax_sac.run(cfg, devices, remaining_steps, remaining_epochs, resume, sink,
+                                         started_at=logger.t0)
         else:
             from pushjax.training import pushjax_sac  # noqa: PLC0415
             final_policy = pushjax_sac.run(cfg, devices, remaining_steps, remaining_epochs, resume, sink,
