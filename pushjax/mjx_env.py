@@ -145,6 +145,24 @@ class PushEnv(Env):
     def backend(self) -> str:
         return f"mjx-{self.impl}"
 
+    def program_digest(self) -> str:
+        """SHA-256 of what ``step`` and ``reset`` close over besides the configuration: the
+        compiled scene (the MjModel's MJB bytes), the task model's numbers, the backend and the
+        Warp pool size (the program cache's key, ``pushjax.training.program_cache``)."""
+        import hashlib  # noqa: PLC0415
+
+        import mujoco  # noqa: PLC0415
+
+        m = self._mj_model
+        buf = np.zeros(mujoco.mj_sizeModel(m), np.uint8)
+        mujoco.mj_saveModel(m, None, buf)
+        h = hashlib.sha256(buf.tobytes())
+        c = self.core
+        for a in (c.q_home, c.servo_lead_s, c.rest_height, c.nominal_friction, c.substeps, c.substep_dt):
+            h.update(np.asarray(a, np.float64).tobytes())
+        h.update(f"{self.impl},{self.max_worlds},{WARP_GRAPH_MODE}".encode())
+        return h.hexdigest()
+
     def _model(self, mass, friction, slot=0):
         ids = self.core.ids_for(slot)
         f = randomization.object_physics(self._nominal, ids, mass, friction, jnp)

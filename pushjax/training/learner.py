@@ -327,18 +327,26 @@ def device_mapped(fn: Callable, devices: int) -> Callable:
     """``fn`` (one device's arrays) over device-stacked arrays (leading axis ``devices``), as a
     ``shard_map`` over the first ``devices`` local devices with ``fn``'s collectives on ``AXIS``.
     Unlike ``pmap`` this is a plain function that ``jax.jit`` and ``jax.export`` take
-    (``pushjax.training.program_cache``); with one device it is what ``pmap`` lowers to."""
+    (``pushjax.training.program_cache``); with one device it is what ``pmap`` lowers to. Its
+    ``sharding`` attribute is every argument leaf's sharding (the mesh split on ``AXIS``)."""
     import numpy as np  # noqa: PLC0415
     from jax.sharding import Mesh, PartitionSpec  # noqa: PLC0415
 
     mesh = Mesh(np.array(jax.local_devices()[:devices]), (AXIS,))
 
+    def one(x):
+        if x.shape[0] != 1:  # pmap would refuse a leading axis other than the device count too
+            raise ValueError(f"device-mapped arguments need a leading axis of {devices} (one per device)")
+        return x[0]
+
     def per_device(*args):
-        out = fn(*jax.tree.map(lambda x: x[0], args))
+        out = fn(*jax.tree.map(one, args))
         return jax.tree.map(lambda x: x[None], out)
 
-    return jax.shard_map(per_device, mesh=mesh, in_specs=PartitionSpec(AXIS), out_specs=PartitionSpec(AXIS),
-                         check_vma=False)
+    mapped = jax.shard_map(per_device, mesh=mesh, in_specs=PartitionSpec(AXIS), out_specs=PartitionSpec(AXIS),
+                           check_vma=False)
+    mapped.sharding = jax.sharding.NamedSharding(mesh, PartitionSpec(AXIS))  # of every argument leaf
+    return mapped
 
 
 def make_programs(learner: Learner) -> tuple[Callable, Callable]:

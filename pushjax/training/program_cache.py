@@ -9,21 +9,27 @@ and compiles it, which XLA's cache turns into a load.
 
 The key (SHA-256) holds everything that decides the traced program:
 
-* ``parts``: what the caller names (the training configuration without its seed, the layout);
-* the source: every ``*.py`` file of the ``pushjax`` package and every file under ``mjcf/``
-  (the scene is built from them);
-* the versions of jax, jaxlib, mujoco, mujoco-mjx, brax, flax and optax, and the JAX settings
-  that change tracing (x64, default matmul precision);
-* the backend, the device kind and count, and each argument's shape, dtype and sharding.
+* ``parts``: what the caller names (for training: the settings without the seed or the run
+  length, the layout, and a digest of the compiled scene: the MjModel's bytes and the task
+  model's numbers, so an edited object file anywhere is a different key);
+* the source: every ``*.py`` file under ``pushjax/`` and every file under ``mjcf/``;
+* the versions of jax, jaxlib, mujoco, mujoco-mjx, brax, flax, optax and numpy, and the JAX
+  settings that change tracing or partitioning (``JAX_SETTINGS``);
+* the backend, the device kind and count, each argument's shape, dtype and sharding, and the
+  argument and result tree structures.
 
 A changed file, version, option or shape is a different key (a miss: the program is traced,
-exported and stored). Entries are never invalidated in place, only added; delete the directory
-to reclaim the space (~0.6 MB per program).
+exported, compiled and then stored). A stored entry that fails to load, compile or match the
+expected result shapes is deleted and traced again. Entries are only added; delete the
+directory to reclaim the space (~0.6 MB per program). Not covered: an editable install of a
+library whose code changes under the same version string (turn the cache off while developing
+one).
 
 Not for MJX-Warp: Warp registers its kernels with JAX while the program is traced, so a Warp
-program is traced in every process (``cacheable`` says so). Off with ``PUSHJAX_PROGRAM_CACHE=0``
-or with the XLA cache (``--no-compile-cache``). Exporting needs ``flatbuffers`` (a dependency);
-where it fails the program is traced and compiled as usual, and the reason is reported.
+program is traced in every process. Off with ``PUSHJAX_PROGRAM_CACHE=0`` or with the XLA cache
+(``--no-compile-cache``; only a cache turned on by ``pushjax.compile_cache`` counts). Exporting
+needs ``flatbuffers`` (a dependency); where export fails the program is traced and compiled as
+usual, and ``Compiled.source`` says why.
 """
 from __future__ import annotations
 
@@ -32,6 +38,7 @@ import hashlib
 import importlib.metadata
 import os
 import pathlib
+import re
 import time
 from dataclasses import dataclass
 from typing import Any, Callable, Sequence
@@ -42,12 +49,17 @@ from pushjax.atomic import atomic_write
 
 OFF = ("0", "off", "false", "no")
 ROOT = pathlib.Path(__file__).resolve().parents[2]          # the repository (mjcf/ beside pushjax/)
-PACKAGES = ("jax", "jaxlib", "mujoco", "mujoco-mjx", "brax", "flax", "optax")
+PACKAGES = ("jax", "jaxlib", "mujoco", "mujoco-mjx", "brax", "flax", "optax", "numpy")
+# JAX settings that change what a traced program computes or how it is partitioned.
+JAX_SETTINGS = ("jax_enable_x64", "jax_default_matmul_precision", "jax_use_shardy_partitioner",
+                "jax_threefry_partitionable", "jax_default_prng_impl", "jax_softmax_custom_jvp")
 
 
 def enabled(compile_cache_dir: str | None) -> bool:
-    """Whether to use the cache: an XLA cache directory is set and PUSHJAX_PROGRAM_CACHE is not off."""
-    return compile_cache_dir is not None and os.environ.get("PUSHJAX_PROGRAM_CACHE", "").strip().lower() not in OFF
+    """Whether to use the cache: a local XLA cache directory is on and PUSHJAX_PROGRAM_CACHE is not off."""
+    if compile_cache_dir is None or "://" in compile_cache_dir:  # e.g. gs://: XLA's, not ours
+        return False
+    return os.environ.get("PUSHJAX_PROGRAM_CACHE", "").strip().lower() not in OFF
 
 
 @functools.lru_cache(maxsize=1)
@@ -71,13 +83,24 @@ def _versions() -> str:
     return ",".join(out)
 
 
-def program_key(name: str, parts: Sequence[str], leaves: Sequence[Any], donate: Sequence[int]) -> str:
+def _settings() -> str:
+    return ",".join(f"{k}={getattr(jax.config, k, None)}" for k in JAX_SETTINGS)
+
+
+def _stable_repr(obj) -> str:
+    """``str(obj)`` without memory addresses (tree structures hold static leaves' object reprs,
+    e.g. MJX's wrapped numpy arrays, ``<... object at 0x7f...>``: their values come from the scene,
+    which the caller's parts cover)."""
+    return re.sub(r" at 0x[0-9a-fA-F]+", "", str(obj))
+
+
+def program_key(name: str, parts: Sequence[str], leaves: Sequence[Any], donate: Sequence[int],
+                trees: Sequence[Any] = ()) -> str:
     """The cache key of program ``name`` for these arguments (see the module docstring)."""
     dev = jax.devices()
     h = hashlib.sha256()
-    for item in (name, *parts, source_digest(), _versions(), jax.default_backend(), dev[0].device_kind,
-                 str(len(dev)), str(jax.config.jax_enable_x64), str(jax.config.jax_default_matmul_precision),
-                 str(tuple(donate))):
+    for item in (name, *parts, source_digest(), _versions(), _settings(), jax.default_backend(),
+                 dev[0].device_kind, str(len(dev)), str(tuple(donate)), *map(_stable_repr, trees)):
         h.update(item.encode())
         h.update(b"\0")
     for x in leaves:
@@ -95,18 +118,28 @@ class Compiled:
 
 
 def compile_program(fn: Callable, args: tuple, *, out_like: Any, donate_argnums: Sequence[int] = (),
-                    name: str, parts: Sequence[str] = (), cache_dir: str | None = None) -> Compiled:
-    """Compile ``fn(*args)`` (a function of pytrees whose output has the tree structure of
-    ``out_like``) ahead of time, through the program cache in ``cache_dir`` when it is given.
-    ``donate_argnums`` index ``args`` as in ``jax.jit``. The returned ``call`` takes and returns
-    pytrees like ``fn``."""
+                    name: str, parts: Sequence[str] = (), cache_dir: str | None = None,
+                    in_sharding=None) -> Compiled:
+    """Compile ``fn(*args)`` (a function of pytrees whose output has the tree structure and the
+    shapes of ``out_like``) ahead of time, through the program cache in ``cache_dir`` when it is
+    given. ``donate_argnums`` index ``args`` as in ``jax.jit``; ``in_sharding``, if given, is the
+    sharding of every argument leaf (a device-mapped program: the mesh's ``NamedSharding``). The
+    returned ``call`` takes and returns pytrees like ``fn``.
+
+    Failures never stop a run: an entry that does not deserialize, does not compile or does not
+    produce ``out_like``'s shapes is deleted and the program traced again; an export that fails
+    (no flatbuffers, a custom call without a stability guarantee) or cannot be stored falls back
+    to tracing (``source`` says why)."""
     t0 = time.perf_counter()
     leaves, in_tree = jax.tree.flatten(args)
-    out_tree = jax.tree.structure(out_like)
+    out_leaves, out_tree = jax.tree.flatten(out_like)
     bounds = [0]
     for a in args:
         bounds.append(bounds[-1] + len(jax.tree.leaves(a)))
     donate = tuple(i for a in donate_argnums for i in range(bounds[a], bounds[a + 1]))
+    jit_kw = {"donate_argnums": donate}
+    if in_sharding is not None:
+        jit_kw["in_shardings"] = in_sharding
 
     def flat(*lv):
         return jax.tree.leaves(fn(*jax.tree.unflatten(in_tree, lv)))
@@ -114,26 +147,39 @@ def compile_program(fn: Callable, args: tuple, *, out_like: Any, donate_argnums:
     def wrap(compiled):
         return lambda *a: jax.tree.unflatten(out_tree, compiled(*jax.tree.leaves(a)))
 
-    if cache_dir is None:
-        compiled = jax.jit(flat, donate_argnums=donate).lower(*leaves).compile()
-        return Compiled(wrap(compiled), time.perf_counter() - t0, "traced")
+    def traced(why: str = "") -> Compiled:
+        compiled = jax.jit(flat, **jit_kw).lower(*leaves).compile()
+        return Compiled(wrap(compiled), time.perf_counter() - t0, f"traced ({why})" if why else "traced")
 
-    path = pathlib.Path(cache_dir) / "programs" / f"{name}-{program_key(name, parts, leaves, donate)}.exported"
-    exported, source = None, "traced"
+    def from_exported(exported):
+        want = [(tuple(jax.numpy.shape(x)), jax.numpy.result_type(x)) for x in out_leaves]
+        got = [(tuple(a.shape), a.dtype) for a in exported.out_avals]
+        if got != want:
+            raise ValueError(f"the stored program returns {len(got)} arrays unlike the expected {len(want)}")
+        return jax.jit(exported.call, **jit_kw).lower(*leaves).compile()
+
+    if cache_dir is None:
+        return traced()
+    path = pathlib.Path(cache_dir) / "programs" / \
+        f"{name}-{program_key(name, parts, leaves, donate, (in_tree, out_tree, in_sharding))}.exported"
+    why = ""
     if path.exists():
         try:
-            exported = jax.export.deserialize(bytearray(path.read_bytes()))
-            source = "cache"
-        except Exception as e:  # noqa: BLE001  (a truncated or foreign file: trace again)
-            source = f"traced (unreadable cache entry: {type(e).__name__})"
-    if exported is None:
-        try:
-            exported = jax.export.export(jax.jit(flat))(*leaves)
-            path.parent.mkdir(parents=True, exist_ok=True)
-            atomic_write(path, bytes(exported.serialize()))
-        except Exception as e:  # noqa: BLE001  (no flatbuffers, an unexportable custom call, ...)
-            compiled = jax.jit(flat, donate_argnums=donate).lower(*leaves).compile()
-            why = str(e).splitlines()[0][:120] if str(e) else type(e).__name__
-            return Compiled(wrap(compiled), time.perf_counter() - t0, f"traced (not cached: {why})")
-    compiled = jax.jit(exported.call, donate_argnums=donate).lower(*leaves).compile()
-    return Compiled(wrap(compiled), time.perf_counter() - t0, source)
+            compiled = from_exported(jax.export.deserialize(bytearray(path.read_bytes())))
+            return Compiled(wrap(compiled), time.perf_counter() - t0, "cache")
+        except Exception as e:  # noqa: BLE001  (truncated, corrupted, foreign: drop it, trace again)
+            path.unlink(missing_ok=True)
+            why = f"unreadable cache entry removed: {type(e).__name__}"
+    try:
+        exported = jax.export.export(jax.jit(flat, **jit_kw))(*leaves)
+        data = bytes(exported.serialize())
+        compiled = from_exported(exported)
+    except Exception as e:  # noqa: BLE001  (no flatbuffers, an unexportable custom call, ...)
+        msg = str(e).splitlines()[0][:120] if str(e) else type(e).__name__
+        return traced(f"not cached: {msg}")
+    try:  # stored only once it has compiled
+        path.parent.mkdir(parents=True, exist_ok=True)
+        atomic_write(path, data)
+    except OSError as e:
+        why = f"not stored: {e.strerror or type(e).__name__}"
+    return Compiled(wrap(compiled), time.perf_counter() - t0, f"traced ({why})" if why else "traced")

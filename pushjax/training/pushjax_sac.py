@@ -56,7 +56,9 @@ class Program:
         stats = self.zero_stats(learner, env_state)
         flag = jnp.zeros((learner.plan.devices,), bool)
         args = (state, env_state, buffer, stats, flag)
-        cache_dir = jax.config.jax_compilation_cache_dir or None
+        from pushjax.compile_cache import active_dir  # noqa: PLC0415
+
+        cache_dir = active_dir()
         if jax.process_count() > 1:
             t = time.perf_counter()
             self.chunk = chunk.lower(*args).compile()
@@ -66,7 +68,7 @@ class Program:
                 cache_dir = None  # MJX-Warp registers its kernels while tracing: trace every run
             compiled = program_cache.compile_program(
                 chunk, args, out_like=args[:4], donate_argnums=lrn.CHUNK_DONATED, name="chunk",
-                parts=program_parts(learner), cache_dir=cache_dir)
+                parts=program_parts(learner), cache_dir=cache_dir, in_sharding=chunk.sharding)
             self.chunk, self.compile_chunk_s, self.chunk_source = compiled.call, compiled.seconds, compiled.source
         self.learner = learner
         self.first_env_state = env_state
@@ -86,7 +88,8 @@ class Program:
 
 def program_parts(learner: lrn.Learner) -> tuple[str, ...]:
     """What decides the chunk program besides the source and the arguments' shapes: the env and
-    SAC settings and the layout fields the program reads (not the seed or the run length)."""
+    SAC settings, the layout fields the program reads (not the seed or the run length) and the
+    environment's digest of what its step closes over (``PushEnv.program_digest``: the scene)."""
     import json  # noqa: PLC0415
 
     from pushjax.config import to_dict  # noqa: PLC0415
@@ -95,7 +98,8 @@ def program_parts(learner: lrn.Learner) -> tuple[str, ...]:
     return (json.dumps(to_dict(learner.cfg.env), sort_keys=True, default=str),
             json.dumps(to_dict(learner.cfg.sac), sort_keys=True, default=str),
             f"{p.devices},{p.envs_per_device},{p.batch_per_device},{p.min_replay_per_device},{p.steps_per_call}",
-            type(learner.env).__name__)
+            type(learner.env).__name__,
+            learner.env.program_digest() if hasattr(learner.env, "program_digest") else "")
 
 
 def _env_keys(key, plan: lrn.Layout):
