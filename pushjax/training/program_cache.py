@@ -123,7 +123,8 @@ def compile_program(fn: Callable, args: tuple, *, out_like: Any, donate_argnums:
     """Compile ``fn(*args)`` (a function of pytrees whose output has the tree structure and the
     shapes of ``out_like``) ahead of time, through the program cache in ``cache_dir`` when it is
     given. ``donate_argnums`` index ``args`` as in ``jax.jit``; ``in_sharding``, if given, is the
-    sharding of every argument leaf (a device-mapped program: the mesh's ``NamedSharding``). The
+    sharding every argument leaf is put in before each call (a device-mapped program over several
+    devices: the mesh's ``NamedSharding``). The
     returned ``call`` takes and returns pytrees like ``fn``.
 
     Failures never stop a run: an entry that does not deserialize, does not compile or does not
@@ -138,14 +139,20 @@ def compile_program(fn: Callable, args: tuple, *, out_like: Any, donate_argnums:
         bounds.append(bounds[-1] + len(jax.tree.leaves(a)))
     donate = tuple(i for a in donate_argnums for i in range(bounds[a], bounds[a + 1]))
     jit_kw = {"donate_argnums": donate}
-    if in_sharding is not None:
-        jit_kw["in_shardings"] = in_sharding
+
+    def place(lv):
+        # A device-mapped program is compiled for (and, when loaded, only runs on) the whole
+        # mesh: arguments still on one device, or replicated, are moved there first (a no-op
+        # for the program's own outputs, which are already split over the mesh).
+        return lv if in_sharding is None else jax.device_put(lv, in_sharding)
+
+    leaves = place(leaves)
 
     def flat(*lv):
         return jax.tree.leaves(fn(*jax.tree.unflatten(in_tree, lv)))
 
     def wrap(compiled):
-        return lambda *a: jax.tree.unflatten(out_tree, compiled(*jax.tree.leaves(a)))
+        return lambda *a: jax.tree.unflatten(out_tree, compiled(*place(jax.tree.leaves(a))))
 
     def traced(why: str = "") -> Compiled:
         compiled = jax.jit(flat, **jit_kw).lower(*leaves).compile()

@@ -68,7 +68,8 @@ class Program:
                 cache_dir = None  # MJX-Warp registers its kernels while tracing: trace every run
             compiled = program_cache.compile_program(
                 chunk, args, out_like=args[:4], donate_argnums=lrn.CHUNK_DONATED, name="chunk",
-                parts=program_parts(learner), cache_dir=cache_dir, in_sharding=chunk.sharding)
+                parts=program_parts(learner), cache_dir=cache_dir,
+                in_sharding=chunk.sharding if learner.plan.devices > 1 else None)
             self.chunk, self.compile_chunk_s, self.chunk_source = compiled.call, compiled.seconds, compiled.source
         self.learner = learner
         self.first_env_state = env_state
