@@ -178,7 +178,10 @@ def compile_program(fn: Callable, args: tuple, *, out_like: Any, donate_argnums:
             path.unlink(missing_ok=True)
             why = f"unreadable cache entry removed: {type(e).__name__}"
     try:
-        exported = jax.export.export(jax.jit(flat, **jit_kw))(*leaves)
+        # Any custom call may be stored (e.g. cuSOLVER's on a GPU): an entry is only ever loaded
+        # by the same jaxlib on the same device kind (the key), so cross-version stability is moot.
+        exported = jax.export.export(jax.jit(flat, **jit_kw),
+                                     disabled_checks=[jax.export.DisabledSafetyCheck.custom_call("ALL")])(*leaves)
         data = bytes(exported.serialize())
         compiled = from_exported(exported)
     except Exception as e:  # noqa: BLE001  (no flatbuffers, an unexportable custom call, ...)
