@@ -1,5 +1,11 @@
 """The program cache (``pushjax.training.program_cache``): a stored program is loaded without
 tracing, computes what the traced one computes, and any change to what decides it is a miss."""
+import json
+import os
+import shutil
+import subprocess
+import sys
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -169,11 +175,6 @@ def test_the_mjx_training_program_round_trips_through_the_cache(tmp_path):
     """MJX-JAX's whole training program (physics, IK, reward, SAC) exports, and the loaded one
     trains and evaluates exactly like the traced one and like plain jax.jit (three runs of the
     same configuration)."""
-    import json
-    import os
-    import subprocess
-    import sys
-
     env = dict(os.environ, JAX_PLATFORMS="cpu", PUSHJAX_JAX_CACHE=str(tmp_path / "xla"))
     env.pop("JAX_COMPILATION_CACHE_DIR", None)
     res = subprocess.run([sys.executable, "-c", E2E, str(tmp_path / "run"), str(tmp_path / "xla")], env=env,
@@ -188,12 +189,8 @@ def test_the_mjx_training_program_round_trips_through_the_cache(tmp_path):
 
 def test_a_device_mapped_program_loads_on_two_devices(tmp_path):
     """Two fake CPU devices: the stored program is called with arguments not yet on the mesh."""
-    import os
-    import subprocess
-    import sys
-
     script = (
-        "import jax, jax.numpy as jnp, sys\n"
+        "import jax, jax.numpy as jnp, json, sys\n"
         "sys.path.insert(0, 'tests')\n"
         "assert jax.local_device_count() == 2\n"
         "import test_program_cache as t\n"
@@ -209,19 +206,17 @@ def test_a_device_mapped_program_loads_on_two_devices(tmp_path):
         "    s, _ = c.call(*args)\n"
         "    out.append((c.source, [float(x) for x in jax.tree.leaves(s.q_params)[0].ravel()[:4]], \n"
         "                len(jax.tree.leaves(s.q_params)[0].sharding.device_set)))\n"
-        "print(out)\n")
+        "print(json.dumps(out))\n")
     env = dict(os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=2", JAX_PLATFORMS="cpu")
     res = subprocess.run([sys.executable, "-c", script, str(tmp_path)], env=env, capture_output=True, text=True,
                          timeout=600, cwd=os.path.dirname(os.path.dirname(__file__)))
     assert res.returncode == 0, res.stderr[-3000:]
-    (src1, q1, n1), (src2, q2, n2) = eval(res.stdout.strip().splitlines()[-1])
+    (src1, q1, n1), (src2, q2, n2) = json.loads(res.stdout.strip().splitlines()[-1])
     assert (src1, src2) == ("traced", "cache") and q1 == q2 and n1 == n2 == 2
 
 
 def test_the_scene_digest_follows_the_object_file(tmp_path):
     """An object file outside mjcf/ reaches the key through the compiled model, not its path."""
-    import shutil
-
     from pushjax.config import EnvConfig
     from pushjax.mjx_env import PushEnv
     from pushjax.scene import resolve_object_path

@@ -9,9 +9,9 @@ learner bootstraps through them.
 from __future__ import annotations
 
 import sys
-import time
 
 from pushjax.training import brax_hooks  # installs the jax shim before brax is imported
+from pushjax.training.logs import StartupClock
 from pushjax.training.networks import network_factory
 
 from brax.training.agents.sac import train as sac_train
@@ -30,21 +30,17 @@ def run(cfg: TrainConfig, devices: int, steps: int, epochs: int, resume, sink,
     compiles and runs its programs there without telling them apart)."""
     from pushjax.training.sac import replicas_identical  # noqa: PLC0415
 
-    t_setup = time.time()
+    clock = StartupClock(started_at)
     env = PushEnv(cfg.env, max_worlds=max(cfg.num_envs // devices, cfg.eval_episodes))
-    t_env = time.time()
+    clock.lap("environment")
     sac = cfg.sac
     with brax_hooks.sac_hooks(sac.alpha, resume.learner_state if resume else None) as recorder:
         def progress(step: int, metrics: dict) -> None:
             # Brax reports its evaluation before training as step 0, even when resuming.
             if recorder.training_state is None:
-                now = time.time()
-                startup = {"setup": round(t_setup - started_at, 2) if started_at is not None else 0.0,
-                           "environment": round(t_env - t_setup, 2),
-                           "compile_and_first_evaluation": round(now - t_env, 2)}
-                print("startup: " + ", ".join(f"{k.replace('_', ' ')} {v:.1f} s" for k, v in startup.items()),
-                      file=sys.stderr, flush=True)
-                sink(step, metrics, extra={"startup_s": startup})
+                clock.lap("compile_and_first_evaluation")
+                print(clock.line(), file=sys.stderr, flush=True)
+                sink(step, metrics, extra={"startup_s": clock.summary()})
                 return
             extra = {"devices_in_sync": replicas_identical(recorder.param_trees())} if devices > 1 else {}
             state = recorder.unreplicated()

@@ -86,3 +86,28 @@ def read_metrics(run_dir: str | pathlib.Path) -> list[dict]:
     if not path.is_file():
         return []
     return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+
+
+class StartupClock:
+    """Where the seconds before the first evaluation go (``startup_s`` of the first metrics row):
+    ``setup`` from ``started_at`` (process start: imports, JAX and device initialization, and with
+    ``--resume`` reading the checkpoint) to the clock's creation, then one entry per ``lap``.
+    The pushjax learner laps ``environment`` (scene, MJX model, learner and replay-buffer
+    initialization), ``compile`` (tracing or loading, lowering and compiling the programs, and
+    the first reset) and ``first_evaluation`` (the step-0 evaluation); ``--algo brax`` laps
+    ``environment`` and ``compile_and_first_evaluation`` (Brax does both inside ``sac.train``)."""
+
+    def __init__(self, started_at: float | None):
+        self.last = time.time()
+        self.phases = {"setup": self.last - started_at if started_at is not None else 0.0}
+
+    def lap(self, name: str) -> None:
+        now = time.time()
+        self.phases[name] = now - self.last
+        self.last = now
+
+    def summary(self) -> dict:
+        return {k: round(v, 2) for k, v in self.phases.items()}
+
+    def line(self) -> str:
+        return "startup: " + ", ".join(f"{k.replace('_', ' ')} {v:.1f} s" for k, v in self.phases.items())

@@ -46,8 +46,7 @@ from typing import Any, Callable, Sequence
 import jax
 
 from pushjax.atomic import atomic_write
-
-OFF = ("0", "off", "false", "no")
+from pushjax.compile_cache import OFF
 ROOT = pathlib.Path(__file__).resolve().parents[2]          # the repository (mjcf/ beside pushjax/)
 PACKAGES = ("jax", "jaxlib", "mujoco", "mujoco-mjx", "brax", "flax", "optax", "numpy")
 # JAX settings that change what a traced program computes or how it is partitioned.

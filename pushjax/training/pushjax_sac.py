@@ -23,6 +23,7 @@ from pushjax.mjx_env import PushEnv
 from pushjax.training import checkpoint as ckpt
 from pushjax.training import learner as lrn
 from pushjax.training import replay
+from pushjax.training.logs import StartupClock
 from pushjax.wrappers import wrap_for_training
 
 
@@ -46,29 +47,28 @@ class Program:
     compile cache on; ``chunk_source`` says whether it came from there."""
 
     def __init__(self, learner: lrn.Learner, state, env_keys, buffer):
+        from pushjax.compile_cache import active_dir  # noqa: PLC0415
         from pushjax.training import program_cache  # noqa: PLC0415
 
         reset, chunk = lrn.make_programs(learner)
         t = time.perf_counter()
-        self.reset = (reset if jax.process_count() > 1 else jax.jit(reset)).lower(env_keys).compile()
+        self.reset = reset.lower(env_keys).compile()
         self.compile_reset_s = time.perf_counter() - t
         env_state = self.reset(env_keys)
         stats = self.zero_stats(learner, env_state)
         flag = jnp.zeros((learner.plan.devices,), bool)
         args = (state, env_state, buffer, stats, flag)
-        from pushjax.compile_cache import active_dir  # noqa: PLC0415
-
-        cache_dir = active_dir()
-        if jax.process_count() > 1:
+        if jax.process_count() > 1:  # pmap: neither exportable nor cached
             t = time.perf_counter()
             self.chunk = chunk.lower(*args).compile()
             self.compile_chunk_s, self.chunk_source = time.perf_counter() - t, "traced"
         else:
+            cache_dir = active_dir()
             if getattr(learner.env, "impl", "jax") != "jax" or not program_cache.enabled(cache_dir):
                 cache_dir = None  # MJX-Warp registers its kernels while tracing: trace every run
             compiled = program_cache.compile_program(
                 chunk, args, out_like=args[:4], donate_argnums=lrn.CHUNK_DONATED, name="chunk",
-                parts=program_parts(learner), cache_dir=cache_dir,
+                parts=program_parts(learner) if cache_dir else (), cache_dir=cache_dir,
                 in_sharding=chunk.sharding if learner.plan.devices > 1 else None)
             self.chunk, self.compile_chunk_s, self.chunk_source = compiled.call, compiled.seconds, compiled.source
         self.learner = learner
@@ -113,30 +113,6 @@ def build_learner(cfg: TrainConfig, devices: int, steps: int | None = None, epoc
     env = PushEnv(cfg.env, max_worlds=plan.envs_per_device)
     return lrn.Learner(cfg, wrap_for_training(env, cfg.env.task.max_steps), env.observation_size,
                        env.action_size, plan)
-
-
-class StartupClock:
-    """Where the seconds before the first evaluation go (``startup_s`` of the first metrics row;
-    pushjax learner only): ``setup`` from ``started_at`` (process start: imports, JAX and device
-    initialization, and with ``--resume`` reading the checkpoint) to the learner's construction,
-    ``environment`` (scene, MJX model, learner and replay-buffer initialization), ``compile``
-    (tracing, lowering and compiling or loading the cached programs, and the first reset),
-    ``first_evaluation`` (the step-0 evaluation; its checkpoint is written after the lap)."""
-
-    def __init__(self, started_at: float | None):
-        self.last = time.time()
-        self.phases = {"setup": self.last - started_at if started_at is not None else 0.0}
-
-    def lap(self, name: str) -> None:
-        now = time.time()
-        self.phases[name] = now - self.last
-        self.last = now
-
-    def summary(self) -> dict:
-        return {k: round(v, 2) for k, v in self.phases.items()}
-
-    def line(self) -> str:
-        return "startup: " + ", ".join(f"{k.replace('_', ' ')} {v:.1f} s" for k, v in self.phases.items())
 
 
 def run(cfg: TrainConfig, devices: int, steps: int, epochs: int, resume, sink, *, progress: bool = True,
