@@ -54,6 +54,9 @@ class RandomizationConfig:
     randomize_pose: bool = True
 
 
+MAX_SHAPE_DIRECTIONS = 64  # observe_object_shape's upper bound
+
+
 @dataclass(frozen=True)
 class TaskConfig:
     """The pushing task: observation, action, termination and reward settings.
@@ -64,7 +67,9 @@ class TaskConfig:
       theta: end-effector yaw about world z relative to the neutral hand yaw, rad
       px, py: object CoM position, m;  ex, ey: pusher site position, m
     With ``randomize_target`` the target ``[tx, ty]`` is appended (9 values); with
-    ``observe_object_yaw`` then ``[cos psi, sin psi]`` of the object's yaw psi (2 more).
+    ``observe_object_yaw`` then ``[cos psi, sin psi]`` of the object's yaw psi (2 more); with
+    ``observe_object_shape = K`` then K support distances of the object's footprint, m
+    (``pushjax.footprint``).
 
     Action (paper Eq. 5): ``[dx, dy, dtheta]`` in [-1, 1]^3, scaled by ``max_dxy_m`` and
     ``max_dyaw_rad`` and added to the end-effector *target* pose each 20 Hz step.
@@ -86,6 +91,11 @@ class TaskConfig:
     # the AprilTag pose's yaw). On the block with one fixed target the policy does without it;
     # on L shapes and offset centres of mass it is what tells the policy where the faces are.
     observe_object_yaw: bool = False
+    # Our addition, off by default (0): append the object's shape descriptor, the support
+    # function of its footprint about the CoM in this many base-frame directions (m; see
+    # pushjax.footprint). For a family of shapes: how far each face is from the CoM, which the
+    # yaw alone cannot tell. On the robot it comes from the object's MJCF file (deploy --object).
+    observe_object_shape: int = 0
     target_x_range_m: tuple[float, float] = (0.45, 0.55)
     target_y_range_m: tuple[float, float] = (-0.12, -0.05)
     pusher_start_xy_m: tuple[float, float] = (0.50, 0.30)   # behind the object, beside the table
@@ -141,7 +151,7 @@ class TaskConfig:
 
     @property
     def observation_size(self) -> int:
-        return 7 + 2 * self.randomize_target + 2 * self.observe_object_yaw
+        return 7 + 2 * self.randomize_target + 2 * self.observe_object_yaw + self.observe_object_shape
 
     @property
     def action_size(self) -> int:
@@ -154,6 +164,9 @@ class TaskConfig:
             raise ConfigError(f"max_steps must be >= 1, got {self.max_steps}")
         if self.servo_profile not in SERVO_PROFILES:
             raise ConfigError(f"unknown servo_profile {self.servo_profile!r}; choose one of {', '.join(SERVO_PROFILES)}")
+        if not 0 <= self.observe_object_shape <= MAX_SHAPE_DIRECTIONS:
+            raise ConfigError(f"observe_object_shape (directions of the shape descriptor) must be 0 (off) to "
+                              f"{MAX_SHAPE_DIRECTIONS}, got {self.observe_object_shape}")
         if self.progress_shaping_per_m < 0:
             raise ConfigError(f"progress shaping must be >= 0, got {self.progress_shaping_per_m}")
         for name in ("max_dxy_m", "max_dyaw_rad", "success_radius_m", "control_hz"):

@@ -13,7 +13,8 @@ Needs the ``gym`` extra: ``pip install -e '.[gym]'``.
 
 Observation (float32, paper Eq. 4, base frame): ``[d1, d2, theta, px, py, ex, ey]`` in m and
 rad (``pushjax.config.TaskConfig``), with ``[tx, ty]`` (m) appended when ``randomize_target``
-and then ``[cos psi, sin psi]`` of the object's yaw when ``observe_object_yaw``.
+and then ``[cos psi, sin psi]`` of the object's yaw when ``observe_object_yaw``, then the shape
+descriptor with ``observe_object_shape`` (``pushjax.footprint``).
 Action: ``[dx, dy, dtheta]`` in [-1, 1]^3, scaled to at most 2 cm and 0.1 rad per 50 ms step.
 One step is one 20 Hz control step: IK, then the physics substeps of 50 ms.
 
@@ -56,11 +57,12 @@ def episode_key(seed: int, episode: int) -> jax.Array:
 
 
 def task_config(reward: str, randomize_target: bool, max_steps: int | None,
-                observe_object_yaw: bool = False) -> TaskConfig:
+                observe_object_yaw: bool = False, observe_object_shape: int = 0) -> TaskConfig:
     """The TaskConfig of the constructor's options (ConfigError, one line, when invalid)."""
     task = TaskConfig()
     task = dataclasses.replace(task, reward=reward, randomize_target=bool(randomize_target),
                                observe_object_yaw=bool(observe_object_yaw),
+                               observe_object_shape=int(observe_object_shape),
                                max_steps=task.max_steps if max_steps is None else int(max_steps))
     return task.validate()
 
@@ -71,7 +73,8 @@ class PandaPushEnv(gymnasium.Env):
     Options: ``reward`` "contact" (paper Eq. 6) or "baseline" (Eq. 7); ``object_name`` a
     built-in object (block, triangle, circle, hexagon, square) or the path of an object .xml;
     ``randomize_target`` draws the target per episode and appends it to the observation;
-    ``observe_object_yaw`` appends [cos, sin] of the object's yaw;
+    ``observe_object_yaw`` appends [cos, sin] of the object's yaw; ``observe_object_shape = K``
+    the object's shape descriptor (K support distances, m; ``pushjax.footprint``);
     ``max_steps`` the step limit per episode (default 100 = 5 s at 20 Hz).
     """
 
@@ -79,12 +82,12 @@ class PandaPushEnv(gymnasium.Env):
 
     def __init__(self, reward: str = "contact", object_name: str = TRAINING_OBJECT,
                  randomize_target: bool = False, max_steps: int | None = None, render_mode: str | None = None,
-                 observe_object_yaw: bool = False):
+                 observe_object_yaw: bool = False, observe_object_shape: int = 0):
         if render_mode is not None:
             raise ValueError(f"render_mode {render_mode!r} is not supported: PandaPushEnv renders nothing "
                              "(use render_mode=None; eval.py --video renders episodes)")
         self.render_mode = None
-        task = task_config(reward, randomize_target, max_steps, observe_object_yaw)
+        task = task_config(reward, randomize_target, max_steps, observe_object_yaw, observe_object_shape)
         self.sim = MujocoPushEnv(EnvConfig(object_name=str(object_name), task=task))
         self.task = task
         n = task.observation_size

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from pushjax import footprint
 from pushjax.config import BUILTIN_OBJECTS, MJCF_DIR, OBJECTS_DIR
 from pushjax.errors import PushjaxError, first_line
 
@@ -58,6 +59,7 @@ class SceneIds:
     contact_sensor_adr: np.ndarray  # (n_pairs,) sensordata address of each contact sensor
     nominal_mass: float           # kg, object mass in the file
     nominal_inertia: np.ndarray   # (3,) object body inertia in the file
+    footprint_xy: np.ndarray      # (V, 2) m, geom corners in the object frame about the CoM (pushjax.footprint)
     # A family scene (``build_family_scene``) holds several objects, one active per episode
     # (slot 0 = the fields above); None for a one-object scene. object_geoms then lists every
     # object's geoms (friction is set on all: parked objects touch nothing but the table).
@@ -65,6 +67,7 @@ class SceneIds:
     slot_qpos_adr: np.ndarray | None = None    # (K,) free-joint qpos addresses
     slot_dof_adr: np.ndarray | None = None     # (K,) free-joint dof addresses
     slot_nominal_mass: np.ndarray | None = None  # (K,) kg
+    slot_footprint_xy: np.ndarray | None = None  # (K, Vmax, 2) m, padded (footprint.stack_footprints)
 
     @property
     def slots(self) -> int:
@@ -198,6 +201,7 @@ def resolve_ids(model: mujoco.MjModel) -> SceneIds:
         contact_sensor_adr=np.array([model.sensor_adr[i] for i in sensors]),
         nominal_mass=float(model.body_mass[obj.id]),
         nominal_inertia=np.array(model.body_inertia[obj.id]),
+        footprint_xy=footprint.footprint_xy(model, obj.id),
     )
 
 
@@ -236,7 +240,8 @@ def build_family_scene(paths: list, name: str) -> Scene:
     ids = dataclasses.replace(
         ids, object_geoms=np.nonzero(np.isin(model.geom_bodyid, bodies))[0], slot_bodies=bodies,
         slot_qpos_adr=np.array(model.jnt_qposadr[jnt]), slot_dof_adr=np.array(model.jnt_dofadr[jnt]),
-        slot_nominal_mass=np.array(model.body_mass[bodies]))
+        slot_nominal_mass=np.array(model.body_mass[bodies]),
+        slot_footprint_xy=footprint.stack_footprints([footprint.footprint_xy(model, b) for b in bodies]))
     return Scene(model=model, ids=ids, object_name=name, object_path=str(paths[0]))
 
 

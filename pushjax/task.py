@@ -21,6 +21,7 @@ from __future__ import annotations
 
 from typing import Callable, NamedTuple
 
+from pushjax import footprint
 from pushjax.config import TaskConfig
 from pushjax.contact import ContactReading
 from pushjax.geometry import yaw_of
@@ -35,12 +36,17 @@ class TaskView(NamedTuple):
     target_xy: object     # (2,) target position
     contact: ContactReading
     object_yaw: object = 0.0  # () rad, heading of the object's body x axis (observe_object_yaw)
+    # (K,) m, the shape descriptor (observe_object_shape; pushjax.footprint.support), else None
+    object_shape: object = None
 
 
 def view_from_data(data, ids, target_xy, task: TaskConfig, contact: ContactReading, xp) -> TaskView:
     """Build the view from an ``mujoco.MjData`` or ``mjx.Data`` (same field names)."""
     site = ids.pusher_site
     xmat = xp.reshape(data.site_xmat[site], (3, 3))
+    object_yaw = yaw_of(xp.reshape(data.xmat[ids.object_body], (3, 3)), xp)
+    shape = (footprint.support(ids.footprint_xy, object_yaw, task.observe_object_shape, xp)
+             if task.observe_object_shape else None)
     # Copies: numpy slices of MjData are views that the next mj_step would overwrite, which
     # made the previous step's view alias the current one (Eq. 7 never saw progress).
     return TaskView(
@@ -49,7 +55,8 @@ def view_from_data(data, ids, target_xy, task: TaskConfig, contact: ContactReadi
         object_xy=xp.array(data.xipos[ids.object_body, :2]),
         target_xy=target_xy,
         contact=contact,
-        object_yaw=yaw_of(xp.reshape(data.xmat[ids.object_body], (3, 3)), xp),
+        object_yaw=object_yaw,
+        object_shape=shape,
     )
 
 
@@ -58,7 +65,8 @@ def view_from_data(data, ids, target_xy, task: TaskConfig, contact: ContactReadi
 
 def observe(view: TaskView, task: TaskConfig, xp):
     """``[d1, d2, theta, px, py, ex, ey]`` (+ ``[tx, ty]`` when the target is randomized,
-    + ``[cos psi, sin psi]`` of the object's yaw with ``observe_object_yaw``)."""
+    + ``[cos psi, sin psi]`` of the object's yaw with ``observe_object_yaw``, + K support
+    distances of its footprint with ``observe_object_shape = K``)."""
     d1 = xp.linalg.norm(view.object_xy - view.pusher_xy)
     d2 = xp.linalg.norm(view.target_xy - view.object_xy)
     parts = [xp.stack([d1, d2, view.pusher_yaw]), view.object_xy, view.pusher_xy]
@@ -67,6 +75,10 @@ def observe(view: TaskView, task: TaskConfig, xp):
     if task.observe_object_yaw:
         psi = xp.asarray(view.object_yaw)
         parts.append(xp.stack([xp.cos(psi), xp.sin(psi)]))
+    if task.observe_object_shape:
+        if view.object_shape is None:
+            raise ValueError("the task observes the object's shape but the view has none (TaskView.object_shape)")
+        parts.append(xp.asarray(view.object_shape, dtype=xp.asarray(view.object_xy).dtype))
     return xp.concatenate(parts)
 
 
@@ -75,7 +87,8 @@ OBSERVATION_NAMES = ("d1", "d2", "theta", "px", "py", "ex", "ey")
 
 def observation_names(task: TaskConfig) -> tuple[str, ...]:
     return (OBSERVATION_NAMES + (("tx", "ty") if task.randomize_target else ())
-            + (("cos_psi", "sin_psi") if task.observe_object_yaw else ()))
+            + (("cos_psi", "sin_psi") if task.observe_object_yaw else ())
+            + tuple(f"shape_{k}" for k in range(task.observe_object_shape)))
 
 
 # --- Contact geometry (Fig. 4) -------------------------------------------------------------

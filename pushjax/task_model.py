@@ -103,7 +103,8 @@ class TaskModel:
         return dataclasses.replace(i, object_body=jnp.asarray(i.slot_bodies)[slot],
                                    object_qpos_adr=jnp.asarray(i.slot_qpos_adr)[slot],
                                    object_dof_adr=jnp.asarray(i.slot_dof_adr)[slot],
-                                   nominal_mass=jnp.asarray(i.slot_nominal_mass, jnp.float32)[slot])
+                                   nominal_mass=jnp.asarray(i.slot_nominal_mass, jnp.float32)[slot],
+                                   footprint_xy=jnp.asarray(i.slot_footprint_xy, jnp.float32)[slot])
 
     def start_q(self, pusher_xy):
         """Joint configuration with the pusher at ``pusher_xy`` (IK from the home posture)."""

@@ -114,7 +114,7 @@ def _parser() -> argparse.ArgumentParser:
         sp.add_argument("--robot-xml", metavar="PATH",
                         help="robot MJCF for the controller and joint limits (default mjcf/panda.xml); "
                              "checked against Franka's kinematics")
-        add_object(sp, what="sim: the object on the table")
+        add_object(sp, what="sim: the object on the table; franka: its MJCF, for policies that observe its shape")
         add_seed(sp, what="sim: object pose, physics and sensor noise")
         sp.add_argument("--latency-ticks", type=int, default=0, help="sim: command latency, control ticks (default 0)")
         sp.add_argument("--joint-noise", type=float, default=0.0, help="sim: joint reading noise std, rad")
@@ -418,7 +418,7 @@ def _check_run_inputs(args) -> _RunInputs:
                           pose_timeout_s=args.pose_timeout, max_lost_frames=args.max_lost_frames,
                           velocity_scale=args.velocity_scale, joint_limit_margin_rad=args.joint_limit_margin)
     cfg = RunConfig(max_ticks=args.max_ticks, target_xy=tuple(args.target) if args.target else None, safety=safety,
-                    trained_yaw_range_rad=trained_yaws)
+                    trained_yaw_range_rad=trained_yaws, object_footprint_xy=_object_footprint(args.object, task))
     validate_run_config(cfg, task)
     calib = None
     if args.perception == "camera" or args.robot == "franka":
@@ -429,6 +429,17 @@ def _check_run_inputs(args) -> _RunInputs:
     if (pathlib.Path(args.out) / "summary.json").exists() and not args.overwrite:  # the last check
         raise CliError(f"{args.out} already holds a run (summary.json); pass --overwrite or another --out")
     return _RunInputs(task, policy, robot_xml, cfg, calib, franka_inputs)
+
+
+def _object_footprint(obj: str, task: TaskConfig):
+    """The footprint of ``--object`` (a built-in name or an MJCF file) when the policy observes
+    the object's shape, else None (ObjectFileError, one line, for a bad file)."""
+    if not task.observe_object_shape:
+        return None
+    from pushjax.scene import build_scene
+    fp = build_scene(obj).ids.footprint_xy
+    print(f"shape descriptor: the footprint of {obj} ({len(fp)} corners)", file=sys.stderr)
+    return fp
 
 
 def _run(args) -> int:

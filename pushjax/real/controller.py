@@ -369,14 +369,17 @@ class CartesianController:
         T[:3, :3], T[:3, 3] = R, p
         return T
 
-    def view(self, q, object_xy, target_xy, object_yaw: float) -> task_lib.TaskView:
+    def view(self, q, object_xy, target_xy, object_yaw: float, object_shape=None) -> task_lib.TaskView:
         """The task's view with the pusher from FK of ``q`` (no contact sensing); ``object_yaw``
         in rad, base frame: the object pose's yaw (read by policies trained with
-        ``observe_object_yaw``; required, so that no caller feeds such a policy a yaw of 0)."""
+        ``observe_object_yaw``; required, so that no caller feeds such a policy a yaw of 0);
+        ``object_shape``: the shape descriptor (K,) m (``pushjax.footprint.support``) for
+        policies trained with ``observe_object_shape``."""
         p, R = self.fk(q)
         return task_lib.TaskView(pusher_xy=p[:2], pusher_yaw=yaw_of(R, np) - self.task.neutral_yaw_rad,
                                  object_xy=np.asarray(object_xy, float), target_xy=np.asarray(target_xy, float),
-                                 contact=no_contact(np), object_yaw=float(object_yaw))
+                                 contact=no_contact(np), object_yaw=float(object_yaw),
+                                 object_shape=None if object_shape is None else np.asarray(object_shape, float))
 
     def target_pose(self, ee_target) -> tuple[np.ndarray, np.ndarray]:
         """``(x, y, theta)`` -> (position (3,), rotation (3, 3)) of the pusher site."""

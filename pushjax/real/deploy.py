@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from pushjax import footprint
 from pushjax import task as task_lib
 from pushjax.cli_args import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK  # noqa: F401 (re-exported)
 from pushjax.cli_args import EXIT_USAGE as EXIT_ERROR  # bad input or a refused start: 2, as train.py / eval.py
@@ -101,6 +102,9 @@ class RunConfig:
     # policy that observes the object's yaw, a start more than START_YAW_MARGIN_RAD outside them is
     # logged as a "warning" event: the policy has rarely seen that orientation. None: no check.
     trained_yaw_range_rad: tuple[float, float] | None = None
+    # The object's footprint (V, 2), m, object frame about its CoM (pushjax.footprint.footprint_xy
+    # of its MJCF file): needed by policies trained with observe_object_shape. None: no footprint.
+    object_footprint_xy: np.ndarray | None = None
 
 
 START_YAW_MARGIN_RAD = 0.35  # ~20 deg: pushes turn the object this much within training episodes
@@ -152,6 +156,9 @@ def validate_run_config(cfg: RunConfig, task: TaskConfig) -> tuple[np.ndarray, f
     if s.max_lost_frames < 0 or s.frozen_pose_ticks < 1:
         raise RunConfigError(f"max_lost_frames must be >= 0 and frozen_pose_ticks >= 1, got "
                              f"{s.max_lost_frames} and {s.frozen_pose_ticks}")
+    if task.observe_object_shape and cfg.object_footprint_xy is None:
+        raise RunConfigError("the policy observes the object's shape (observe_object_shape): give the object's "
+                             "MJCF file (--object FILE) so that its footprint is known")
     target = validate_target(cfg.target_xy if cfg.target_xy is not None else task.target_xy_m, task, radius)
     return target, float(radius)
 
@@ -393,7 +400,9 @@ def run_loop(robot, pose_source, controller, policy, task: TaskConfig, clock: Fi
                 raise StopRequest(f"stale pose ({age * 1000:.0f} ms old > {s.pose_timeout_s * 1000:.0f} ms)")
             q = robot.read_joints()
             check_joint_margin(q, q_lower, q_upper, s.joint_limit_margin_rad, "measured")
-            view = controller.view(q, last_pose.xy, target, last_pose.yaw)
+            shape = (footprint.support(cfg.object_footprint_xy, last_pose.yaw, task.observe_object_shape, np)
+                     if task.observe_object_shape else None)
+            view = controller.view(q, last_pose.xy, target, last_pose.yaw, shape)
             obs = task_lib.observe(view, task, np)
             d1, d2 = float(obs[0]), float(obs[1])
             res.final_d2 = d2

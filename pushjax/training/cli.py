@@ -135,6 +135,9 @@ def parser() -> argparse.ArgumentParser:
     t.add_argument("--observe-object-yaw", action="store_true", default=None,
                    help="append [cos, sin] of the object's yaw to the observation (paper: no; for "
                         "families of shapes, whose faces the policy cannot see otherwise)")
+    t.add_argument("--observe-object-shape", type=int, metavar="K",
+                   help="append the object's shape descriptor: its footprint's extent from the centre of "
+                        "mass in K base-frame directions, m (paper: no, 0; e.g. 8; pushjax.footprint)")
     t.add_argument("--impl", choices=("auto", "jax", "warp"), default="auto",
                    help="MJX physics backend (auto: warp if installed, else jax)")
     p.add_argument("--devices", type=_positive_int, help="local devices to use (default: all)")
@@ -182,7 +185,8 @@ def build_config(args):
         progress_shaping_per_m=pick(args.progress_shaping, task_b.progress_shaping_per_m),
         shaping_discount=sac.discount, max_steps=pick(args.max_steps, task_b.max_steps),
         randomize_target=pick(args.randomize_target, task_b.randomize_target),
-        observe_object_yaw=pick(args.observe_object_yaw, task_b.observe_object_yaw))
+        observe_object_yaw=pick(args.observe_object_yaw, task_b.observe_object_yaw),
+        observe_object_shape=pick(args.observe_object_shape, task_b.observe_object_shape))
     env = dataclasses.replace(base.env, object_name=args.object, impl=args.impl, task=task,
                               object_family=args.object_family,
                               family_count=pick(args.family_count, EnvConfig().family_count))
