@@ -117,10 +117,20 @@ def test_object_yaw_option_appends_cos_and_sin():
     np.testing.assert_allclose(obs[7:], [np.cos(yaw), np.sin(yaw)], atol=1e-6)
 
 
+def test_object_shape_option_appends_the_descriptor():
+    from pushjax import footprint
+    e = PandaPushEnv(observe_object_shape=6)
+    obs, info = e.reset(seed=1)
+    assert e.observation_space.shape == (13,) and obs.shape == (13,)
+    np.testing.assert_allclose(obs[7:], footprint.support(e.sim.core.ids.footprint_xy, info["object_yaw"], 6, np),
+                               atol=1e-6)
+
+
 @pytest.mark.parametrize("kwargs,words", [
     (dict(reward="shaped"), "unknown reward 'shaped'"),
     (dict(render_mode="human"), "render_mode 'human' is not supported"),
     (dict(max_steps=0), "max_steps must be >= 1"),
+    (dict(observe_object_shape=-2), "observe_object_shape"),
 ])
 def test_bad_options_are_one_line_errors(kwargs, words):
     with pytest.raises(ValueError) as exc:

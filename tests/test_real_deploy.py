@@ -14,7 +14,7 @@ from pushjax.config import TaskConfig  # noqa: E402
 from pushjax.policy import load_policy  # noqa: E402
 from pushjax.real import cli as deploy_cli  # noqa: E402
 from pushjax.real import sim_setup  # noqa: E402,F401
-from pushjax.real.deploy import FixedRateClock, RunConfig, RunLog, SafetyConfig, run_loop  # noqa: E402
+from pushjax.real.deploy import FixedRateClock, RunConfig, RunConfigError, RunLog, SafetyConfig, run_loop  # noqa: E402
 from pushjax.real.sim_setup import make_sim_setup  # noqa: E402
 from pushjax.real.perception import PerceptionError  # noqa: E402
 from pushjax.real.pose_source import (CameraPoseSource, GroundTruthPoseSource, ObjectPose,  # noqa: E402
@@ -178,6 +178,26 @@ def test_loop_gives_a_yaw_policy_the_tag_poses_yaw(setup):
              RunConfig(max_ticks=3, target_xy=target), RunLog(None, echo=False))
     assert pol.obs and pol.obs[0].shape == (task.observation_size,)
     np.testing.assert_allclose(pol.obs[0][-2:], [np.cos(yaw), np.sin(yaw)], atol=1e-6)
+
+
+def test_loop_gives_a_shape_policy_the_descriptor_of_the_footprint_at_the_tags_yaw(setup):
+    import dataclasses
+
+    from pushjax import footprint
+
+    task = dataclasses.replace(TASK, observe_object_shape=8)
+    target = _episode(setup)
+    clock = FixedRateClock(task.control_dt, realtime=False)
+    yaw = GroundTruthPoseSource(setup.robot, clock.now).get().yaw
+    fp = setup.robot.core.ids.footprint_xy
+    with pytest.raises(RunConfigError, match="--object FILE"):  # no footprint: refused before moving
+        run_loop(setup.robot, _Source(setup.robot, clock), setup.controller, _Recorder(), task, clock,
+                 RunConfig(max_ticks=3, target_xy=target), RunLog(None, echo=False))
+    pol = _Recorder()
+    run_loop(setup.robot, _Source(setup.robot, clock), setup.controller, pol, task, clock,
+             RunConfig(max_ticks=3, target_xy=target, object_footprint_xy=fp), RunLog(None, echo=False))
+    assert pol.obs[0].shape == (task.observation_size,)
+    np.testing.assert_allclose(pol.obs[0][-8:], footprint.support(fp, yaw, 8, np), atol=1e-6)
 
 
 def test_loop_warns_when_a_yaw_policy_starts_at_an_unseen_yaw(setup):

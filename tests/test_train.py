@@ -199,6 +199,9 @@ def test_task_options_and_presets_reach_the_config():
     yaw = train.build_config(train.parser().parse_args(["--observe-object-yaw", "--randomize-target"]))
     assert yaw.env.task.observe_object_yaw and yaw.env.task.observation_size == 11
     assert not default.env.task.observe_object_yaw  # the paper's observation by default
+    shape = train.build_config(train.parser().parse_args(["--observe-object-shape", "8", "--observe-object-yaw"]))
+    assert shape.env.task.observe_object_shape == 8 and shape.env.task.observation_size == 17
+    assert default.env.task.observe_object_shape == 0
     explicit = train.build_config(train.parser().parse_args(["--n-step", "2"]))
     assert explicit.sac.n_step == 2
 
