@@ -47,7 +47,8 @@ def main() -> None:
     print(json.dumps({"preset": args.preset, "impl": args.impl, "device": jax.devices()[0].device_kind,
                       "xla_cache": cache, "program_cache": os.environ.get("PUSHJAX_PROGRAM_CACHE", "on"),
                       "imports": round(t1 - T0, 2), "environment": round(t2 - t1, 2),
-                      "programs": round(t3 - t2, 2), "compile_s": prog.compile_s, "source": prog.chunk_source}))
+                      "programs": round(t3 - t2, 2), "compile_s": prog.compile_s, "source": prog.chunk_source,
+                      "reset_source": prog.reset_source}))
 
 
 if __name__ == "__main__":

@@ -351,15 +351,15 @@ def device_mapped(fn: Callable, devices: int) -> Callable:
 
 def make_programs(learner: Learner) -> tuple[Callable, Callable]:
     """(reset, chunk) over device-stacked arrays. ``reset(keys)`` takes (devices,
-    envs_per_device, 2) keys and is jitted. One process: ``chunk`` is ``device_mapped`` and not
-    yet jitted (``pushjax.training.program_cache`` jits or loads it, with its env state, buffer
+    envs_per_device, 2) keys. One process: both are ``device_mapped`` and not yet jitted
+    (``pushjax.training.program_cache`` jits or loads them; the chunk with its env state, buffer
     and stats donated: ``CHUNK_DONATED``). Several processes (``jax.distributed``): both are
     ``jax.pmap``-ed, whose axis spans every process's devices."""
     devices = learner.plan.devices
     if jax.process_count() > 1:
         return (jax.pmap(learner.env.reset, axis_name=AXIS),
                 jax.pmap(learner.chunk, axis_name=AXIS, donate_argnums=CHUNK_DONATED))
-    return jax.jit(device_mapped(learner.env.reset, devices)), device_mapped(learner.chunk, devices)
+    return device_mapped(learner.env.reset, devices), device_mapped(learner.chunk, devices)
 
 
 CHUNK_DONATED = (1, 2, 3)  # chunk(state, env_state, buffer, stats, evaluating): env state, buffer, stats

@@ -38,6 +38,7 @@ import hashlib
 import importlib.metadata
 import os
 import pathlib
+import pickle
 import re
 import time
 from dataclasses import dataclass
@@ -116,7 +117,7 @@ class Compiled:
     source: str            # "cache" (deserialized), "traced" (exported and stored) or "traced (why)"
 
 
-def compile_program(fn: Callable, args: tuple, *, out_like: Any, donate_argnums: Sequence[int] = (),
+def compile_program(fn: Callable, args: tuple, *, out_like: Any = None, donate_argnums: Sequence[int] = (),
                     name: str, parts: Sequence[str] = (), cache_dir: str | None = None,
                     in_sharding=None) -> Compiled:
     """Compile ``fn(*args)`` (a function of pytrees whose output has the tree structure and the
@@ -126,13 +127,19 @@ def compile_program(fn: Callable, args: tuple, *, out_like: Any, donate_argnums:
     devices: the mesh's ``NamedSharding``). The
     returned ``call`` takes and returns pytrees like ``fn``.
 
+    ``out_like=None``: the result's structure is not known without tracing (e.g. a reset that
+    builds the environment state); it is then stored beside the program (``NAME-KEY.tree``, a
+    pickled ``PyTreeDef``: written and read by this cache only, under the same key and library
+    versions) and checked against the program's result count when loaded.
+
     Failures never stop a run: an entry that does not deserialize, does not compile or does not
     produce ``out_like``'s shapes is deleted and the program traced again; an export that fails
     (no flatbuffers, a custom call without a stability guarantee) or cannot be stored falls back
     to tracing (``source`` says why)."""
     t0 = time.perf_counter()
     leaves, in_tree = jax.tree.flatten(args)
-    out_leaves, out_tree = jax.tree.flatten(out_like)
+    out_leaves, out_tree = jax.tree.flatten(out_like) if out_like is not None else (None, None)
+    result = {"tree": out_tree}  # the result structure: given, traced (flat) or loaded
     bounds = [0]
     for a in args:
         bounds.append(bounds[-1] + len(jax.tree.leaves(a)))
@@ -148,33 +155,44 @@ def compile_program(fn: Callable, args: tuple, *, out_like: Any, donate_argnums:
     leaves = place(leaves)
 
     def flat(*lv):
-        return jax.tree.leaves(fn(*jax.tree.unflatten(in_tree, lv)))
+        out, tree = jax.tree.flatten(fn(*jax.tree.unflatten(in_tree, lv)))
+        result["tree"] = tree
+        return out
 
     def wrap(compiled):
-        return lambda *a: jax.tree.unflatten(out_tree, compiled(*place(jax.tree.leaves(a))))
+        tree = result["tree"]
+        return lambda *a: jax.tree.unflatten(tree, compiled(*place(jax.tree.leaves(a))))
 
     def traced(why: str = "") -> Compiled:
         compiled = jax.jit(flat, **jit_kw).lower(*leaves).compile()
         return Compiled(wrap(compiled), time.perf_counter() - t0, f"traced ({why})" if why else "traced")
 
     def from_exported(exported):
-        want = [(tuple(jax.numpy.shape(x)), jax.numpy.result_type(x)) for x in out_leaves]
         got = [(tuple(a.shape), a.dtype) for a in exported.out_avals]
-        if got != want:
-            raise ValueError(f"the stored program returns {len(got)} arrays unlike the expected {len(want)}")
+        if out_leaves is not None:
+            want = [(tuple(jax.numpy.shape(x)), jax.numpy.result_type(x)) for x in out_leaves]
+            if got != want:
+                raise ValueError(f"the stored program returns {len(got)} arrays unlike the expected {len(want)}")
+        elif result["tree"].num_leaves != len(got):
+            raise ValueError(f"the stored program returns {len(got)} arrays, its structure {result['tree'].num_leaves}")
         return jax.jit(exported.call, **jit_kw).lower(*leaves).compile()
 
     if cache_dir is None:
         return traced()
     path = pathlib.Path(cache_dir) / "programs" / \
         f"{name}-{program_key(name, parts, leaves, donate, (in_tree, out_tree, in_sharding))}.exported"
+    tree_path = path.with_suffix(".tree")
     why = ""
     if path.exists():
         try:
+            if out_like is None:
+                result["tree"] = pickle.loads(tree_path.read_bytes())
             compiled = from_exported(jax.export.deserialize(bytearray(path.read_bytes())))
             return Compiled(wrap(compiled), time.perf_counter() - t0, "cache")
         except Exception as e:  # noqa: BLE001  (truncated, corrupted, foreign: drop it, trace again)
             path.unlink(missing_ok=True)
+            tree_path.unlink(missing_ok=True)
+            result["tree"] = out_tree
             why = f"unreadable cache entry removed: {type(e).__name__}"
     try:
         # Any custom call may be stored (e.g. cuSOLVER's on a GPU): an entry is only ever loaded
@@ -186,8 +204,10 @@ def compile_program(fn: Callable, args: tuple, *, out_like: Any, donate_argnums:
     except Exception as e:  # noqa: BLE001  (no flatbuffers, an unexportable custom call, ...)
         msg = str(e).splitlines()[0][:120] if str(e) else type(e).__name__
         return traced(f"not cached: {msg}")
-    try:  # stored only once it has compiled
+    try:  # stored only once it has compiled; the structure first (an entry is its .exported file)
         path.parent.mkdir(parents=True, exist_ok=True)
+        if out_like is None:
+            atomic_write(tree_path, pickle.dumps(result["tree"]))
         atomic_write(path, data)
     except OSError as e:
         why = f"not stored: {e.strerror or type(e).__name__}"

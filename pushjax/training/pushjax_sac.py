@@ -42,23 +42,21 @@ def _bar(total: int, desc: str, enabled: bool):
 class Program:
     """The compiled reset and chunk programs of one learner, with their compile seconds.
 
-    The chunk program goes through ``pushjax.training.program_cache`` (a warm start loads the
-    traced program instead of tracing the physics again) on MJX-JAX in one process with the
-    compile cache on; ``chunk_source`` says whether it came from there."""
+    Both go through ``pushjax.training.program_cache`` (a warm start loads the traced programs
+    instead of tracing the physics again) on MJX-JAX in one process with the compile cache on;
+    ``reset_source`` / ``chunk_source`` say whether they came from there."""
 
     def __init__(self, learner: lrn.Learner, state, env_keys, buffer):
         from pushjax.compile_cache import active_dir  # noqa: PLC0415
         from pushjax.training import program_cache  # noqa: PLC0415
 
         reset, chunk = lrn.make_programs(learner)
-        t = time.perf_counter()
-        self.reset = reset.lower(env_keys).compile()
-        self.compile_reset_s = time.perf_counter() - t
-        env_state = self.reset(env_keys)
-        stats = self.zero_stats(learner, env_state)
-        flag = jnp.zeros((learner.plan.devices,), bool)
-        args = (state, env_state, buffer, stats, flag)
         if jax.process_count() > 1:  # pmap: neither exportable nor cached
+            t = time.perf_counter()
+            self.reset = reset.lower(env_keys).compile()
+            self.compile_reset_s, self.reset_source = time.perf_counter() - t, "traced"
+            env_state = self.reset(env_keys)
+            args = self._chunk_args(learner, state, env_state, buffer)
             t = time.perf_counter()
             self.chunk = chunk.lower(*args).compile()
             self.compile_chunk_s, self.chunk_source = time.perf_counter() - t, "traced"
@@ -66,20 +64,35 @@ class Program:
             cache_dir = active_dir()
             if getattr(learner.env, "impl", "jax") != "jax" or not program_cache.enabled(cache_dir):
                 cache_dir = None  # MJX-Warp registers its kernels while tracing: trace every run
+            parts = program_parts(learner) if cache_dir else ()
+            sharding = chunk.sharding if learner.plan.devices > 1 else None
+            compiled = program_cache.compile_program(reset, (env_keys,), name="reset", parts=parts,
+                                                     cache_dir=cache_dir, in_sharding=sharding)
+            self.reset, self.compile_reset_s, self.reset_source = compiled.call, compiled.seconds, compiled.source
+            env_state = self.reset(env_keys)
+            args = self._chunk_args(learner, state, env_state, buffer)
             compiled = program_cache.compile_program(
                 chunk, args, out_like=args[:4], donate_argnums=lrn.CHUNK_DONATED, name="chunk",
-                parts=program_parts(learner) if cache_dir else (), cache_dir=cache_dir,
-                in_sharding=chunk.sharding if learner.plan.devices > 1 else None)
+                parts=parts, cache_dir=cache_dir, in_sharding=sharding)
             self.chunk, self.compile_chunk_s, self.chunk_source = compiled.call, compiled.seconds, compiled.source
         self.learner = learner
         self.first_env_state = env_state
-        self.train_flag = flag
+        self.train_flag = jnp.zeros((learner.plan.devices,), bool)
         self.eval_flag = jnp.ones((learner.plan.devices,), bool)
+
+    @classmethod
+    def _chunk_args(cls, learner: lrn.Learner, state, env_state, buffer) -> tuple:
+        flag = jnp.zeros((learner.plan.devices,), bool)
+        return state, env_state, buffer, cls.zero_stats(learner, env_state), flag
 
     @staticmethod
     def zero_stats(learner: lrn.Learner, env_state) -> lrn.EpisodeStats:
-        one = learner.init_stats(lrn.unreplicate(env_state))
-        return lrn.replicate(one, learner.plan.devices)
+        """Zero episode statistics (devices, ...) for ``env_state``: ``learner.init_stats``'s
+        shapes, built on the host (no eager device ops: each costs a compile at startup)."""
+        one = jax.eval_shape(learner.init_stats, jax.tree.map(
+            lambda x: jax.ShapeDtypeStruct(x.shape[1:], x.dtype), env_state))
+        d = learner.plan.devices
+        return jax.tree.map(lambda x: jnp.asarray(np.zeros((d,) + x.shape, x.dtype)), one)
 
     @property
     def compile_s(self) -> dict:
@@ -145,7 +158,7 @@ def run(cfg: TrainConfig, devices: int, steps: int, epochs: int, resume, sink, *
     clock.lap("compile")
     env_state = program.first_env_state
     compile_s = program.compile_s
-    print(f"compiled in {sum(compile_s.values()):.1f} s (reset {compile_s['reset']:.1f} s, "
+    print(f"compiled in {sum(compile_s.values()):.1f} s (reset {compile_s['reset']:.1f} s, {program.reset_source}, "
           f"training/evaluation program {compile_s['chunk']:.1f} s, {program.chunk_source}); {plan.devices} device(s) x "
           f"{plan.envs_per_device} envs, {plan.calls_per_epoch} calls x {plan.steps_per_call} steps per epoch",
           file=sys.stderr, flush=True)
@@ -162,7 +175,8 @@ def run(cfg: TrainConfig, devices: int, steps: int, epochs: int, resume, sink, *
 
     def report(state_r, buffer_r, metrics, train_s, epoch_steps, train_summary, startup=None):
         s = lrn.unreplicate(state_r)
-        extra = {"compile_s": compile_s, "program_source": program.chunk_source, "grad_steps": int(s.grad_steps),
+        extra = {"compile_s": compile_s, "program_source": program.chunk_source,
+                 "reset_source": program.reset_source, "grad_steps": int(s.grad_steps),
                  "eval_episodes_run": int(metrics["episodes"])}
         if startup is not None:
             extra["startup_s"] = startup
