@@ -76,6 +76,27 @@ def test_a_stored_program_is_loaded_without_tracing_and_computes_the_same(tmp_pa
     assert int(b[0].grad_steps[0]) == UPDATES
 
 
+def test_a_program_of_unknown_result_structure_stores_and_restores_it(tmp_path):
+    learner, args = _toy()
+
+    def compile_(traces):
+        return pc.compile_program(_program(learner, traces), args, name="toy", parts=("t",), cache_dir=str(tmp_path))
+    first = compile_(traces := [])
+    assert first.source == "traced" and len(traces) == 1
+    second = compile_(traces2 := [])
+    assert second.source == "cache" and traces2 == []
+    a, b = first.call(*args), second.call(*args)
+    assert jax.tree.structure(a) == jax.tree.structure(b) == jax.tree.structure((args[0], jnp.zeros(())))
+    for x, y in zip(_leaves(a), _leaves(b)):
+        np.testing.assert_array_equal(x, y)
+    # an entry without its structure is not loaded: removed and traced again
+    (tree,) = (tmp_path / "programs").glob("toy-*.tree")
+    tree.unlink()
+    third = compile_(traces3 := [])
+    assert third.source.startswith("traced (unreadable cache entry removed") and len(traces3) == 1
+    assert len(list((tmp_path / "programs").glob("toy-*.tree"))) == 1  # stored again
+
+
 def test_different_settings_are_a_miss(tmp_path):
     _compile(tmp_path, parts=("a",))
     other, _, traces = _compile(tmp_path, parts=("b",))
@@ -165,7 +186,7 @@ out = []
 for run in ("a", "b", "c"):
     os.environ["PUSHJAX_PROGRAM_CACHE"] = "0" if run == "c" else "1"  # c: plain jax.jit
     res = sac.train(cfg, sys.argv[1] + run, quiet=True)
-    out.append({"source": res.records[0]["program_source"],
+    out.append({"source": res.records[0]["program_source"], "reset": res.records[0]["reset_source"],
                 "returns": [r["mean_return"] for r in res.records], "d2": [r["final_distance_m"] for r in res.records]})
 print(json.dumps(out))
 """
@@ -183,6 +204,7 @@ def test_the_mjx_training_program_round_trips_through_the_cache(tmp_path):
     assert res.returncode == 0, res.stderr[-3000:]
     first, second, plain = json.loads(res.stdout.strip().splitlines()[-1])
     assert (first["source"], second["source"], plain["source"]) == ("traced", "cache", "traced")
+    assert (first["reset"], second["reset"], plain["reset"]) == ("traced", "cache", "traced")
     assert first["returns"] == second["returns"] == plain["returns"]
     assert first["d2"] == second["d2"] == plain["d2"]
 
