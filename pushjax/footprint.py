@@ -1,7 +1,7 @@
 """The object's footprint in the table plane and the shape descriptor a policy may observe
 (``TaskConfig.observe_object_shape``; our addition, not in the paper).
 
-**Footprint:** the xy corners of the object's geoms (boxes: their eight corners; meshes: their
+**Footprint:** the xy corners of the object's colliding geoms (boxes: their eight corners; meshes: their
 vertices), in the object's body frame, about its centre of mass (``body_ipos``), m. Built once
 per object from the compiled ``MjModel`` (``footprint_xy``), the same for MJX training, C MuJoCo
 evaluation and the real robot (which reads the object's MJCF file).
@@ -36,13 +36,17 @@ def _geom_points(model: mujoco.MjModel, g: int) -> np.ndarray:
 
 
 def footprint_xy(model: mujoco.MjModel, body: int) -> np.ndarray:
-    """(V, 2) xy of the corners of every geom of ``body``, in the body frame about its CoM, m."""
+    """(V, 2) xy of the corners of every colliding geom of ``body``, in the body frame about its
+    CoM, m (geoms that collide with nothing, e.g. the AprilTags of the deploy scene, are not part
+    of what the pusher touches)."""
     pts = []
     for g in np.nonzero(model.geom_bodyid == body)[0]:
+        if model.geom_contype[g] == 0 and model.geom_conaffinity[g] == 0:
+            continue
         p = _geom_points(model, g) @ quat_to_mat(model.geom_quat[g]).T + model.geom_pos[g]
         pts.append(p[:, :2])
     if not pts:
-        raise ValueError(f"body {body} has no geoms")
+        raise ValueError(f"body {body} has no colliding geoms")
     return np.concatenate(pts) - np.asarray(model.body_ipos[body, :2], float)
 
 

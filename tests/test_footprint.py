@@ -109,3 +109,23 @@ def test_a_view_without_the_descriptor_is_refused_when_the_task_observes_it():
 def test_a_bad_direction_count_is_a_config_error(k):
     with pytest.raises(ConfigError, match="observe_object_shape"):
         dataclasses.replace(TaskConfig(), observe_object_shape=k).validate()
+
+
+def test_geoms_that_collide_with_nothing_are_not_in_the_footprint():
+    from pushjax.real.sim_scene import build_tagged_scene
+    tagged = build_tagged_scene("triangle").scene  # the deploy scene: AprilTags on the object body
+    ids = tagged.ids
+    tags = [g for g in np.nonzero(tagged.model.geom_bodyid == ids.object_body)[0]
+            if tagged.model.geom_contype[g] == 0 and tagged.model.geom_conaffinity[g] == 0]
+    assert tags  # the scene does hold visual-only geoms on the object
+    np.testing.assert_allclose(footprint.support(ids.footprint_xy, 0.3, 8, np),
+                               footprint.support(build_scene("triangle").ids.footprint_xy, 0.3, 8, np), atol=1e-9)
+
+
+def test_the_robot_needs_the_object_file_for_a_shape_policy(tmp_path):
+    from pushjax.real import cli
+    with pytest.raises(cli.CliError, match="--object FILE"):
+        cli._object_footprint(None, TaskConfig(observe_object_shape=8))
+    assert cli._object_footprint(None, TaskConfig()) is None  # other policies need no object file
+    np.testing.assert_array_equal(cli._object_footprint("hexagon", TaskConfig(observe_object_shape=8)),
+                                  build_scene("hexagon").ids.footprint_xy)

@@ -2,6 +2,7 @@
 tracing, computes what the traced one computes, and any change to what decides it is a miss."""
 import json
 import os
+import pickle
 import shutil
 import subprocess
 import sys
@@ -250,3 +251,15 @@ def test_the_scene_digest_follows_the_object_file(tmp_path):
     xml.write_text(xml.read_text().replace('size="0.04 0.025 0.02"', 'size="0.045 0.025 0.02"'))
     after = PushEnv(EnvConfig(impl="jax", object_xml=str(xml)), max_worlds=2).program_digest()
     assert before == again != after
+
+
+def test_a_result_structure_that_does_not_pickle_runs_but_is_not_stored(tmp_path, monkeypatch):
+    learner, args = _toy()
+
+    def refuse(obj):
+        raise pickle.PicklingError("no")
+    monkeypatch.setattr(pc.pickle, "dumps", refuse)
+    got = pc.compile_program(_program(learner, []), args, name="toy", parts=("p",), cache_dir=str(tmp_path))
+    assert got.source == "traced (not stored: PicklingError)"
+    assert not list((tmp_path / "programs").glob("toy-*"))
+    assert int(got.call(*args)[0].grad_steps[0]) == UPDATES

@@ -189,7 +189,8 @@ def test_loop_gives_a_shape_policy_the_descriptor_of_the_footprint_at_the_tags_y
     target = _episode(setup)
     clock = FixedRateClock(task.control_dt, realtime=False)
     yaw = GroundTruthPoseSource(setup.robot, clock.now).get().yaw
-    fp = setup.robot.core.ids.footprint_xy
+    from pushjax.scene import build_scene
+    fp = build_scene(setup.robot.core.scene.object_name).ids.footprint_xy  # the object file's (no tags)
     with pytest.raises(RunConfigError, match="--object FILE"):  # no footprint: refused before moving
         run_loop(setup.robot, _Source(setup.robot, clock), setup.controller, _Recorder(), task, clock,
                  RunConfig(max_ticks=3, target_xy=target), RunLog(None, echo=False))

@@ -66,8 +66,8 @@ from typing import Callable
 
 import numpy as np
 
-from pushjax.cli_args import Parser, UsageError, add_checkpoint, add_object, add_out, add_seed, resolve_checkpoint
-from pushjax.config import TaskConfig
+from pushjax.cli_args import Parser, UsageError, add_checkpoint, add_out, add_seed, resolve_checkpoint
+from pushjax.config import BUILTIN_OBJECTS, TaskConfig
 from pushjax.errors import PushjaxError, first_line
 from pushjax.real.tags import TAG_THICKNESS_M as TARGET_TAG_THICKNESS_M
 from pushjax.real.tags import SIM_TAG_IDS, TARGET_TAG_ID, TARGET_TAG_SIZE_M
@@ -114,7 +114,10 @@ def _parser() -> argparse.ArgumentParser:
         sp.add_argument("--robot-xml", metavar="PATH",
                         help="robot MJCF for the controller and joint limits (default mjcf/panda.xml); "
                              "checked against Franka's kinematics")
-        add_object(sp, what="sim: the object on the table; franka: its MJCF, for policies that observe its shape")
+        sp.add_argument("--object", metavar="NAME|FILE",
+                        help=f"sim: the object on the table, a built-in name ({', '.join(BUILTIN_OBJECTS)}) or an "
+                             "object .xml (default block); franka: the object's .xml, required by policies that "
+                             "observe its shape (--observe-object-shape)")
         add_seed(sp, what="sim: object pose, physics and sensor noise")
         sp.add_argument("--latency-ticks", type=int, default=0, help="sim: command latency, control ticks (default 0)")
         sp.add_argument("--joint-noise", type=float, default=0.0, help="sim: joint reading noise std, rad")
@@ -431,11 +434,15 @@ def _check_run_inputs(args) -> _RunInputs:
     return _RunInputs(task, policy, robot_xml, cfg, calib, franka_inputs)
 
 
-def _object_footprint(obj: str, task: TaskConfig):
+def _object_footprint(obj: str | None, task: TaskConfig):
     """The footprint of ``--object`` (a built-in name or an MJCF file) when the policy observes
-    the object's shape, else None (ObjectFileError, one line, for a bad file)."""
+    the object's shape, else None (ObjectFileError, one line, for a bad file; CliError without
+    ``--object`` on the robot, where no default object can be assumed)."""
     if not task.observe_object_shape:
         return None
+    if obj is None:
+        raise CliError("this policy observes the object's shape (observe_object_shape): give the object's MJCF "
+                       "with --object FILE (its footprint about the centre of mass)")
     from pushjax.scene import build_scene
     fp = build_scene(obj).ids.footprint_xy
     print(f"shape descriptor: the footprint of {obj} ({len(fp)} corners)", file=sys.stderr)
@@ -476,6 +483,8 @@ def _run(args) -> int:
 
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
+    if args.object is None and args.robot == "sim":
+        args.object = "block"
     from pushjax.real.controller import ControllerError
     from pushjax.real.handeye import CalibrationError
     from pushjax.real.perception import PerceptionError

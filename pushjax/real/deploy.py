@@ -213,7 +213,8 @@ def check_joint_margin(q, q_lower, q_upper, margin_rad: float, what: str) -> Non
 
 
 def _warn_unseen_start_yaw(yaw: float, task: TaskConfig, cfg: RunConfig, log) -> None:
-    if not task.observe_object_yaw or cfg.trained_yaw_range_rad is None:
+    # the shape descriptor turns with the object: a shape policy sees the yaw as well
+    if not (task.observe_object_yaw or task.observe_object_shape) or cfg.trained_yaw_range_rad is None:
         return
     lo, hi = cfg.trained_yaw_range_rad
     if not lo - START_YAW_MARGIN_RAD <= yaw <= hi + START_YAW_MARGIN_RAD:

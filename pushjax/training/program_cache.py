@@ -204,10 +204,14 @@ def compile_program(fn: Callable, args: tuple, *, out_like: Any = None, donate_a
     except Exception as e:  # noqa: BLE001  (no flatbuffers, an unexportable custom call, ...)
         msg = str(e).splitlines()[0][:120] if str(e) else type(e).__name__
         return traced(f"not cached: {msg}")
+    try:
+        tree_bytes = pickle.dumps(result["tree"]) if out_like is None else None
+    except Exception as e:  # noqa: BLE001  (a result node type that does not pickle: run it, do not store it)
+        return Compiled(wrap(compiled), time.perf_counter() - t0, f"traced (not stored: {type(e).__name__})")
     try:  # stored only once it has compiled; the structure first (an entry is its .exported file)
         path.parent.mkdir(parents=True, exist_ok=True)
-        if out_like is None:
-            atomic_write(tree_path, pickle.dumps(result["tree"]))
+        if tree_bytes is not None:
+            atomic_write(tree_path, tree_bytes)
         atomic_write(path, data)
     except OSError as e:
         why = f"not stored: {e.strerror or type(e).__name__}"
