@@ -1,14 +1,21 @@
 #!/usr/bin/env bash
-# Does the shape descriptor help a family policy (issue 17)? Two runs side by side on one GPU, the
-# eighth session's family recipe (30 procedural shapes, random targets, the object's yaw
-# observed, Eq. 6 with a contact floor of -1 and progress shaping 100/m, 1024 envs), without and
-# with --observe-object-shape 8 (pushjax.footprint). PARALLEL: steps/s are shared-GPU figures;
-# env steps to >= 95 % are not affected. Evaluate both on the evaluation set afterwards (CPU):
-#   python eval.py --checkpoint RUN --object-xml mjcf/objects/eval_set/*.xml --episodes 50
+# What lets a family policy push the evaluation set's L shapes (issue 17)? Four runs side by side on
+# one GPU, the eighth session's family recipe (30 procedural shapes, random targets, the object's yaw
+# observed, Eq. 6 with a contact floor of -1 and progress shaping 100/m, 1024 envs):
+#   fam30              the recipe;
+#   fam30-shape8       + the shape descriptor (--observe-object-shape 8, pushjax.footprint);
+#   fam30-demo         + scripted exploration in 10 % of the training envs (--demo-fraction 0.1:
+#                      the scripted pusher alone scores 0.95-1.00 on every evaluation shape);
+#   fam30-shape8-demo  both.
+# PARALLEL: steps/s are shared-GPU figures; env steps to >= 95 % are not affected. Evaluate them on
+# the evaluation set afterwards (CPU):
+#   python eval.py --compare RUN... --object-xml mjcf/objects/eval_set/*.xml --episodes 50
 # Usage: IMPL="--impl warp" bash bench/family_shape.sh [SECONDS]
 secs=${1:-470}
 F="--preset fast --seed 0 --object-family train --family-count 30 --total-steps 20000000 --epochs 100 \
 --randomize-target --observe-object-yaw --contact-floor -1 --progress-shaping 100 --num-envs 1024"
 PARALLEL=1 bash "$(dirname "$0")/gpu_suite.sh" \
   "fam30:0:$secs:$F" \
-  "fam30-shape8:10:$((secs - 10)):$F --observe-object-shape 8"
+  "fam30-shape8:5:$((secs - 5)):$F --observe-object-shape 8" \
+  "fam30-demo:10:$((secs - 10)):$F --demo-fraction 0.1" \
+  "fam30-shape8-demo:15:$((secs - 15)):$F --observe-object-shape 8 --demo-fraction 0.1"

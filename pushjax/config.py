@@ -218,6 +218,16 @@ class SACConfig:
     # own next transitions, cut at an episode end, then bootstraps; 1 = one-step SAC (the paper).
     # The prefill is raised to n vectorized steps if --min-replay is smaller.
     n_step: int = 1
+    # Scripted exploration (our addition, off: 0): in training, this fraction of each device's
+    # environments acts with the scripted reference pusher (pushjax.scripted: to the stand-off
+    # point behind the object, then along the object->target line; it reads only Eq. 4 and the
+    # target) plus Gaussian noise of std demo_noise (in action units, clipped to [-1, 1]),
+    # for the first demo_steps env steps (0: the whole run). SAC is off-policy: those transitions
+    # train the critics and the actor like the others; evaluation always runs the actor. The
+    # training episodes' figures (train_success_rate) then include the scripted ones.
+    demo_fraction: float = 0.0
+    demo_noise: float = 0.3
+    demo_steps: int = 0
 
 
 @dataclass(frozen=True)
@@ -273,11 +283,14 @@ class TrainConfig:
             raise ConfigError(f"--weight-decay must be >= 0, got {self.sac.weight_decay}")
         if self.sac.n_step < 1:
             raise ConfigError(f"--n-step must be >= 1, got {self.sac.n_step}")
+        if not 0.0 <= self.sac.demo_fraction <= 1.0 or self.sac.demo_noise < 0 or self.sac.demo_steps < 0:
+            raise ConfigError(f"--demo-fraction must be in [0, 1], --demo-noise and --demo-steps >= 0; got "
+                              f"{self.sac.demo_fraction}, {self.sac.demo_noise}, {self.sac.demo_steps}")
         if self.algo == "brax":
             brax_lacks = [name for name, value, default in (
                 ("--alpha-init", self.sac.alpha_init, 1.0), ("--target-entropy", self.sac.target_entropy, None),
                 ("--weight-decay", self.sac.weight_decay, 0.0), ("--save-replay-buffer", self.save_replay_buffer, False),
-                ("--n-step", self.sac.n_step, 1))
+                ("--n-step", self.sac.n_step, 1), ("--demo-fraction", self.sac.demo_fraction, 0.0))
                 if value != default]
             if brax_lacks:
                 raise ConfigError(f"--algo brax has no {', '.join(brax_lacks)} (Brax's sac.train lacks "

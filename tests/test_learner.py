@@ -93,6 +93,41 @@ def test_weight_decay_selects_adamw():
     assert max(diff) > 0  # the decay changed the updates
 
 
+def _demo(learner, obs, steps, training):
+    """``learner._demo_actions`` on one device (it reads the device's index, as in the program)."""
+    s = learner.init(jax.random.PRNGKey(0)).replace(env_steps=jnp.asarray(steps, jnp.int32))
+    zeros = jnp.zeros((obs.shape[0], 3))
+    fn = jax.pmap(lambda s, o: learner._demo_actions(s, o, zeros, jnp.asarray(training), s.key), axis_name=lrn.AXIS)
+    return np.asarray(fn(lrn.replicate(s, 1), obs[None])[0])
+
+
+@pytest.mark.parametrize("randomize_target", [False, True])
+def test_scripted_exploration_acts_in_its_share_of_the_environments_while_training(randomize_target):
+    import dataclasses
+
+    from pushjax.config import EnvConfig, TaskConfig
+    from pushjax.scripted import scripted_action
+    task = TaskConfig(randomize_target=randomize_target)
+    cfg = TrainConfig(num_envs=4, env=EnvConfig(task=task),
+                      sac=SACConfig(hidden_sizes=(8,), demo_fraction=0.5, demo_noise=0.0, demo_steps=100))
+    learner = lrn.Learner(cfg, None, obs_size=task.observation_size, action_size=3, plan=lrn.layout(cfg, 1))
+    assert learner.demo_envs == 2
+    rng = np.random.default_rng(0)
+    obs = rng.uniform(-0.3, 0.6, (4, task.observation_size)).astype(np.float32)
+    target = (lambda o: o[7:9]) if randomize_target else (lambda o: np.asarray(task.target_xy_m, np.float32))
+    got = _demo(learner, obs, steps=50, training=True)
+    for e in range(2):  # the first half: the scripted pusher toward each one's target
+        np.testing.assert_allclose(got[e], scripted_action(obs[e], target(obs[e]), task, np), atol=1e-5)
+        assert np.any(got[e] != 0)
+    np.testing.assert_array_equal(got[2:], 0.0)                          # the others: their own actions
+    np.testing.assert_array_equal(_demo(learner, obs, 50, training=False), 0.0)   # evaluation: the actor
+    np.testing.assert_array_equal(_demo(learner, obs, 100, training=True), 0.0)   # after demo_steps
+    noisy = lrn.Learner(dataclasses.replace(cfg, sac=dataclasses.replace(cfg.sac, demo_noise=0.3)), None,
+                        obs_size=task.observation_size, action_size=3, plan=lrn.layout(cfg, 1))
+    n = _demo(noisy, obs, 50, True)
+    assert 0.01 < np.abs(n[:2] - got[:2]).mean() < 0.5 and np.all(np.abs(n) <= 1.0)
+
+
 def test_replay_ring_wraps_and_samples_only_filled_rows():
     buf = replay.init(8, 1, 1)
     for i in range(3):  # 12 rows into 8: rows 0-3 overwritten by the third insert
@@ -220,6 +255,8 @@ def test_wrapper_keeps_the_true_last_observation_of_a_truncated_episode():
     (dict(algo="brax", save_replay_buffer=True), "--save-replay-buffer"),
     (dict(algo="sgd"), "unknown --algo"),
     (dict(sac=SACConfig(alpha_init=0.0)), "--alpha-init"),
+    (dict(algo="brax", sac=SACConfig(demo_fraction=0.1)), "--algo brax has no --demo-fraction"),
+    (dict(sac=SACConfig(demo_fraction=1.5)), "--demo-fraction must be in"),
 ])
 def test_incompatible_options_are_one_line_errors(change, msg):
     with pytest.raises(ConfigError, match=msg):

@@ -264,3 +264,19 @@ def test_algo_brax_still_trains_with_a_fixed_alpha(tmp_path):
     startup = res.records[0]["startup_s"]  # Brax's startup breakdown, first row only
     assert list(startup) == ["setup", "environment", "compile_and_first_evaluation"]
     assert all(v >= 0 for v in startup.values()) and "startup_s" not in res.records[1]
+
+
+def test_scripted_exploration_drives_the_training_episodes_to_the_target(tmp_path):
+    """demo_fraction 1, no noise: every training environment runs the scripted pusher, whose
+    episodes reach the target (the pusher alone: ~0.95-1.00 on the block); the evaluation still
+    runs the (untrained) actor."""
+    import dataclasses
+
+    from pushjax.training import sac
+    cfg = dataclasses.replace(tiny(0.2, 4 * 80), steps_per_call=10)
+    cfg = dataclasses.replace(cfg, env=EnvConfig(task=TaskConfig(max_steps=80)),
+                              sac=dataclasses.replace(cfg.sac, demo_fraction=1.0, demo_noise=0.0))
+    res = sac.train(cfg, tmp_path, quiet=True)
+    last = res.records[-1]
+    assert last["train_episodes"] >= 4 and last["train_success_rate"] >= 0.75
+    assert last["success_rate"] <= 0.5  # an actor trained on 320 steps does not push yet

@@ -111,6 +111,13 @@ def parser() -> argparse.ArgumentParser:
     g.add_argument("--weight-decay", type=float, help="AdamW decoupled weight decay (0: Adam)")
     g.add_argument("--n-step", type=_positive_int, metavar="N",
                    help="n-step returns for the critic (1: one-step SAC, the paper; pushjax learner)")
+    g.add_argument("--demo-fraction", type=float, metavar="F",
+                   help="scripted exploration: this fraction of the training environments acts with the "
+                        "scripted pusher plus noise (0: none, the paper; pushjax learner; see SACConfig)")
+    g.add_argument("--demo-noise", type=float, metavar="STD",
+                   help="std of the Gaussian noise on the scripted actions, action units (default 0.3)")
+    g.add_argument("--demo-steps", type=int, metavar="N",
+                   help="scripted exploration only for the first N env steps (default 0: the whole run)")
     g.add_argument("--algo", choices=("pushjax", "brax"), default=None,
                    help="pushjax: our learner, one compiled program (default); brax: Brax's sac.train, "
                         "the reference, for comparison")
@@ -177,7 +184,9 @@ def build_config(args):
         target_entropy=pick(args.target_entropy, sac_b.target_entropy),
         weight_decay=pick(args.weight_decay, sac_b.weight_decay),
         # --algo brax has no n-step returns: a preset's n-step gives way to one-step there
-        n_step=pick(args.n_step, 1 if pick(args.algo, base.algo) == "brax" else sac_b.n_step))
+        n_step=pick(args.n_step, 1 if pick(args.algo, base.algo) == "brax" else sac_b.n_step),
+        demo_fraction=pick(args.demo_fraction, sac_b.demo_fraction), demo_noise=pick(args.demo_noise, sac_b.demo_noise),
+        demo_steps=pick(args.demo_steps, sac_b.demo_steps))
     task = dataclasses.replace(
         task_b, reward=args.reward, failure_penalty=pick(args.failure_penalty, task_b.failure_penalty),
         success_bonus=pick(args.success_bonus, task_b.success_bonus),

@@ -7,7 +7,9 @@ observation normalizer, the environment wrappers); the loop is ours:
 ``chunk(state, env_state, buffer, stats, evaluating)`` runs ``steps_per_call`` vectorized
 environment steps. Each step:
 
-1. acts: the actor's sample (training) or its mode (``evaluating``);
+1. acts: the actor's sample (training) or its mode (``evaluating``); in training, the first
+   ``demo_fraction`` of each device's environments may act with the scripted pusher instead
+   (``SACConfig.demo_fraction``: scripted exploration);
 2. steps every environment once (``pushjax.wrappers``: a fresh randomized episode replaces
    one that ended);
 3. training only: inserts the transitions, updates the observation normalizer, and, once the
@@ -153,6 +155,8 @@ class Learner:
         self.learn_alpha = cfg.sac.alpha is None
         self.axis = AXIS  # the program is always device-mapped (one device: the collectives are no-ops)
         self.metric_keys: tuple[str, ...] = ()  # set by init_stats from the env's episode metrics
+        # environments per device that act with the scripted pusher in training (demo_fraction)
+        self.demo_envs = int(round(cfg.sac.demo_fraction * plan.envs_per_device))
 
     # -- state ----------------------------------------------------------------------------
     def init(self, key: jax.Array) -> LearnerState:
@@ -249,6 +253,23 @@ class Learner:
         """This device's key: the state's key is identical on every device."""
         return jax.random.fold_in(key, jax.lax.axis_index(self.axis))
 
+    def _demo_actions(self, s: LearnerState, obs, action, training, key):
+        """``action`` with the scripted pusher's (plus noise) in this device's first
+        ``demo_envs`` environments, while training and within ``demo_steps`` env steps."""
+        from pushjax.scripted import scripted_action  # noqa: PLC0415
+
+        task = self.cfg.env.task
+        if task.randomize_target:
+            targets = obs[:, 7:9]  # Eq. 4 then [tx, ty] (TaskConfig: observation layout)
+        else:
+            targets = jnp.broadcast_to(jnp.asarray(task.target_xy_m, obs.dtype), (obs.shape[0], 2))
+        demo = jax.vmap(lambda o, t: scripted_action(o, t, task, jnp))(obs, targets)
+        noise = self.sac.demo_noise * jax.random.normal(jax.random.fold_in(self._local_key(key), 1), demo.shape)
+        demo = jnp.clip(demo + noise, -1.0, 1.0).astype(action.dtype)
+        active = training & ((self.sac.demo_steps == 0) | (s.env_steps < self.sac.demo_steps))
+        use = active & (jnp.arange(obs.shape[0]) < self.demo_envs)
+        return jnp.where(use[:, None], demo, action)
+
     def chunk(self, s: LearnerState, env_state, buf: replay.ReplayBuffer, stats: EpisodeStats, evaluating):
         """``steps_per_call`` vectorized steps (see the module docstring). ``evaluating``: a
         bool scalar. Returns (state, env_state, buffer, stats)."""
@@ -263,6 +284,8 @@ class Learner:
             dp = self.nets.policy_network.apply(s.normalizer, s.policy_params, es.obs)
             sampled = self.dist.sample(dp, self._local_key(k_act))
             action = jnp.where(evaluating, self.dist.mode(dp), sampled)
+            if self.demo_envs:
+                action = self._demo_actions(s, es.obs, action, training, k_act)
             ns = self.env.step(es, action)
             done = ns.done
             termination = done * (1 - ns.info["truncation"])
