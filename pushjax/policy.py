@@ -80,7 +80,7 @@ class NeuralPolicy:
         if names is not None and tuple(names) != observation_names(task):
             raise PolicyMismatchError(
                 f"checkpoint {self.checkpoint.path} expects the observation [{', '.join(names)}], but the task "
-                f"gives [{', '.join(observation_names(task))}] (check --randomize-target / --observe-object-yaw)")
+                f"gives [{', '.join(observation_names(task))}] (check --randomize-target / --observe-object-yaw / --observe-object-shape)")
 
     def act(self, obs, target_xy=None):
         return np.asarray(self._one(jnp.asarray(obs, jnp.float32)))

@@ -51,6 +51,22 @@ def test_scripted_report_schema(tmp_path, capsys):
     assert "block" in capsys.readouterr().out
 
 
+def test_scripted_pusher_with_random_targets(tmp_path, capsys, dummy_checkpoint):
+    js = tmp_path / "r.json"
+    assert main(["--policy", "scripted", "--randomize-target", "--objects", "block", "--episodes", "3",
+                 "--no-figures", "--json", str(js), "--quiet"]) == 0
+    eps = json.loads(js.read_text())["objects"]["block"]["per_episode"]
+    assert json.loads(js.read_text())["objects"]["block"]["success_rate"] >= 2 / 3
+    # a checkpoint's task decides its own targets: the option is refused for one
+    err = _check_error(capsys, main(["--checkpoint", str(dummy_checkpoint), "--randomize-target",
+                                     "--json", str(tmp_path / "x.json")]), tmp_path / "x.json")
+    assert "--randomize-target" in err
+    assert len(eps) == 3
+    from pushjax.evaluation.cli import _load_methods
+    (m,) = _load_methods(["scripted"], randomize_target=True)
+    assert m.task.randomize_target and not _load_methods(["scripted"])[0].task.randomize_target
+
+
 def test_checkpoint_runs_with_its_task(dummy_checkpoint, tmp_path):
     """The task settings come from the checkpoint: here a 5-step limit."""
     ck = _edit_meta(dummy_checkpoint, tmp_path / "ck", max_steps=5)

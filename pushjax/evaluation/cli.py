@@ -72,6 +72,9 @@ def build_parser() -> argparse.ArgumentParser:
                            "implies --randomize-physics)")
     what.add_argument("--friction-range", type=float, nargs=2, metavar=("LO", "HI"),
                       help="sliding friction range instead of Table 1's 0.5-1.0 (evaluation only)")
+    what.add_argument("--randomize-target", action="store_true",
+                      help="the scripted pusher: a new target per episode (TaskConfig.target_*_range_m) instead of "
+                           "the fixed one; a checkpoint's own task decides its targets")
     what.add_argument("--episodes", type=int, default=50, metavar="N", help="episodes per object (default 50)")
     add_seed(what, what="episode i uses fold_in(PRNGKey(seed), i)")
     sim = p.add_argument_group("simulator")
@@ -148,6 +151,9 @@ def _policy_specs(args) -> list[str]:
         if rng is not None and not (lo_min < rng[0] <= rng[1]):
             raise UsageError(f"{opt} takes LO HI with 0 < LO <= HI, got {rng[0]} {rng[1]}")
     specs = list(args.compare) if args.compare else [args.checkpoint or args.policy]
+    if args.randomize_target and "scripted" not in specs:
+        raise UsageError("--randomize-target sets the scripted pusher's targets; a checkpoint's task decides "
+                         "its own (train it with --randomize-target)")
     return [s if s == "scripted" else resolve_checkpoint(s) for s in specs]
 
 
@@ -183,14 +189,14 @@ def method_name(checkpoint: str) -> str:
     return p.name or checkpoint
 
 
-def _load_methods(specs: list[str]) -> list[Method]:
+def _load_methods(specs: list[str], randomize_target: bool = False) -> list[Method]:
     from pushjax.config import TaskConfig
     from pushjax.policy import load_policy
 
     methods, seen = [], set()
     for s in specs:
         if s == "scripted":
-            task = TaskConfig()
+            task = TaskConfig(randomize_target=randomize_target)
             pol = load_policy("scripted", task)
             name = "scripted"
         else:
@@ -254,7 +260,7 @@ def run(args) -> int:
 
     enable_compile_cache()
     objects = _object_specs(args)
-    methods = _load_methods(specs)
+    methods = _load_methods(specs, args.randomize_target)
     if args.backend == "mjx":
         from pushjax.mjx_env import resolve_impl
         try:
