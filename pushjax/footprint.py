@@ -27,10 +27,9 @@ def _geom_points(model: mujoco.MjModel, g: int) -> np.ndarray:
         m = model.geom_dataid[g]
         adr, num = model.mesh_vertadr[m], model.mesh_vertnum[m]
         return np.array(model.mesh_vert[adr:adr + num], float)
-    if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX:
-        half = np.array(model.geom_size[g], float)
-    else:  # any other primitive: its bounding box (object files hold boxes and meshes only)
-        half = np.array(model.geom_aabb[g, 3:], float)
+    if model.geom_type[g] != mujoco.mjtGeom.mjGEOM_BOX:  # object files hold boxes and meshes only
+        raise ValueError(f"geom {g}: the footprint takes box and mesh geoms, not type {int(model.geom_type[g])}")
+    half = np.array(model.geom_size[g], float)
     signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
     return signs * half
 

@@ -129,3 +129,11 @@ def test_the_robot_needs_the_object_file_for_a_shape_policy(tmp_path):
     assert cli._object_footprint(None, TaskConfig()) is None  # other policies need no object file
     np.testing.assert_array_equal(cli._object_footprint("hexagon", TaskConfig(observe_object_shape=8)),
                                   build_scene("hexagon").ids.footprint_xy)
+
+
+def test_a_geom_other_than_box_or_mesh_is_refused():
+    import mujoco
+    m = mujoco.MjModel.from_xml_string('<mujoco><worldbody><body name="object"><freejoint/>'
+                                       '<geom type="sphere" size="0.02"/></body></worldbody></mujoco>')
+    with pytest.raises(ValueError, match="box and mesh"):
+        footprint.footprint_xy(m, 1)

@@ -112,6 +112,9 @@ def test_scripted_exploration_acts_in_its_share_of_the_environments_while_traini
                       sac=SACConfig(hidden_sizes=(8,), demo_fraction=0.5, demo_noise=0.0, demo_steps=100))
     learner = lrn.Learner(cfg, None, obs_size=task.observation_size, action_size=3, plan=lrn.layout(cfg, 1))
     assert learner.demo_envs == 2
+    few = dataclasses.replace(cfg.sac, demo_fraction=0.1)  # 0.4 of an env: still one, not none
+    assert lrn.Learner(dataclasses.replace(cfg, sac=few), None, obs_size=task.observation_size, action_size=3,
+                       plan=lrn.layout(cfg, 1)).demo_envs == 1
     rng = np.random.default_rng(0)
     obs = rng.uniform(-0.3, 0.6, (4, task.observation_size)).astype(np.float32)
     target = (lambda o: o[7:9]) if randomize_target else (lambda o: np.asarray(task.target_xy_m, np.float32))

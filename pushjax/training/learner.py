@@ -156,7 +156,8 @@ class Learner:
         self.axis = AXIS  # the program is always device-mapped (one device: the collectives are no-ops)
         self.metric_keys: tuple[str, ...] = ()  # set by init_stats from the env's episode metrics
         # environments per device that act with the scripted pusher in training (demo_fraction)
-        self.demo_envs = int(round(cfg.sac.demo_fraction * plan.envs_per_device))
+        # (at least one when the fraction is above 0, so a small run does not silently have none)
+        self.demo_envs = max(int(round(cfg.sac.demo_fraction * plan.envs_per_device)), int(cfg.sac.demo_fraction > 0))
 
     # -- state ----------------------------------------------------------------------------
     def init(self, key: jax.Array) -> LearnerState:
@@ -257,10 +258,12 @@ class Learner:
         """``action`` with the scripted pusher's (plus noise) in this device's first
         ``demo_envs`` environments, while training and within ``demo_steps`` env steps."""
         from pushjax.scripted import scripted_action  # noqa: PLC0415
+        from pushjax.task import observation_names  # noqa: PLC0415
 
         task = self.cfg.env.task
         if task.randomize_target:
-            targets = obs[:, 7:9]  # Eq. 4 then [tx, ty] (TaskConfig: observation layout)
+            i = observation_names(task).index("tx")
+            targets = obs[:, i:i + 2]
         else:
             targets = jnp.broadcast_to(jnp.asarray(task.target_xy_m, obs.dtype), (obs.shape[0], 2))
         demo = jax.vmap(lambda o, t: scripted_action(o, t, task, jnp))(obs, targets)

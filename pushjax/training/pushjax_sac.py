@@ -51,39 +51,31 @@ class Program:
         from pushjax.training import program_cache  # noqa: PLC0415
 
         reset, chunk = lrn.make_programs(learner)
-        if jax.process_count() > 1:  # pmap: neither exportable nor cached
-            t = time.perf_counter()
-            self.reset = reset.lower(env_keys).compile()
-            self.compile_reset_s, self.reset_source = time.perf_counter() - t, "traced"
-            env_state = self.reset(env_keys)
-            args = self._chunk_args(learner, state, env_state, buffer)
-            t = time.perf_counter()
-            self.chunk = chunk.lower(*args).compile()
-            self.compile_chunk_s, self.chunk_source = time.perf_counter() - t, "traced"
-        else:
-            cache_dir = active_dir()
-            if getattr(learner.env, "impl", "jax") != "jax" or not program_cache.enabled(cache_dir):
-                cache_dir = None  # MJX-Warp registers its kernels while tracing: trace every run
-            parts = program_parts(learner) if cache_dir else ()
-            sharding = chunk.sharding if learner.plan.devices > 1 else None
-            compiled = program_cache.compile_program(reset, (env_keys,), name="reset", parts=parts,
-                                                     cache_dir=cache_dir, in_sharding=sharding)
-            self.reset, self.compile_reset_s, self.reset_source = compiled.call, compiled.seconds, compiled.source
-            env_state = self.reset(env_keys)
-            args = self._chunk_args(learner, state, env_state, buffer)
-            compiled = program_cache.compile_program(
-                chunk, args, out_like=args[:4], donate_argnums=lrn.CHUNK_DONATED, name="chunk",
-                parts=parts, cache_dir=cache_dir, in_sharding=sharding)
-            self.chunk, self.compile_chunk_s, self.chunk_source = compiled.call, compiled.seconds, compiled.source
-        self.learner = learner
-        self.first_env_state = env_state
+        several_processes = jax.process_count() > 1  # pmap: neither exportable nor cached
+        cache_dir = None if several_processes else active_dir()
+        if getattr(learner.env, "impl", "jax") != "jax" or not program_cache.enabled(cache_dir):
+            cache_dir = None  # MJX-Warp registers its kernels while tracing: trace every run
+        parts = program_parts(learner) if cache_dir else ()
+        sharding = chunk.sharding if learner.plan.devices > 1 and not several_processes else None
+
+        def build(fn, args, name, **kw) -> tuple:
+            """(call, compile seconds, source) of ``fn`` compiled for ``args``."""
+            if several_processes:
+                t = time.perf_counter()
+                return fn.lower(*args).compile(), time.perf_counter() - t, "traced"
+            got = program_cache.compile_program(fn, args, name=name, parts=parts, cache_dir=cache_dir,
+                                                in_sharding=sharding, **kw)
+            return got.call, got.seconds, got.source
+
+        self.reset, self.compile_reset_s, self.reset_source = build(reset, (env_keys,), "reset")
+        env_state = self.reset(env_keys)
         self.train_flag = jnp.zeros((learner.plan.devices,), bool)
         self.eval_flag = jnp.ones((learner.plan.devices,), bool)
-
-    @classmethod
-    def _chunk_args(cls, learner: lrn.Learner, state, env_state, buffer) -> tuple:
-        flag = jnp.zeros((learner.plan.devices,), bool)
-        return state, env_state, buffer, cls.zero_stats(learner, env_state), flag
+        args = (state, env_state, buffer, self.zero_stats(learner, env_state), self.train_flag)
+        self.chunk, self.compile_chunk_s, self.chunk_source = build(
+            chunk, args, "chunk", out_like=args[:4], donate_argnums=lrn.CHUNK_DONATED)
+        self.learner = learner
+        self.first_env_state = env_state
 
     @staticmethod
     def zero_stats(learner: lrn.Learner, env_state) -> lrn.EpisodeStats:
