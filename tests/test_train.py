@@ -202,6 +202,8 @@ def test_task_options_and_presets_reach_the_config():
     shape = train.build_config(train.parser().parse_args(["--observe-object-shape", "8", "--observe-object-yaw"]))
     assert shape.env.task.observe_object_shape == 8 and shape.env.task.observation_size == 17
     assert default.env.task.observe_object_shape == 0
+    fam = train.build_config(train.parser().parse_args(["--object-family", "train", "--family-seed", "26"]))
+    assert (fam.env.family_seed, default.env.family_seed) == (26, 0)
     explicit = train.build_config(train.parser().parse_args(["--n-step", "2"]))
     assert explicit.sac.n_step == 2
 

@@ -83,6 +83,9 @@ def parser() -> argparse.ArgumentParser:
                    help="train on a family of procedural shapes instead (pushjax.shapes: train or eval), "
                         "one drawn per episode")
     p.add_argument("--family-count", type=_positive_int, help="shapes in the family (default 10)")
+    p.add_argument("--family-seed", type=int, metavar="SEED",
+                   help="seed of the family's shape draw (default 0; pushjax.shapes.generate), independent "
+                        "of --seed")
     p.add_argument("--num-envs", type=_positive_int, help="parallel environments (paper: 64)")
     p.add_argument("--total-steps", type=_positive_int, help="environment steps in all (default 3,000,000)")
     p.add_argument("--epochs", type=_positive_int, help="epochs; one evaluation after each (default 150)")
@@ -198,7 +201,8 @@ def build_config(args):
         observe_object_shape=pick(args.observe_object_shape, task_b.observe_object_shape))
     env = dataclasses.replace(base.env, object_name=args.object, impl=args.impl, task=task,
                               object_family=args.object_family,
-                              family_count=pick(args.family_count, EnvConfig().family_count))
+                              family_count=pick(args.family_count, EnvConfig().family_count),
+                              family_seed=pick(args.family_seed, EnvConfig().family_seed))
     return dataclasses.replace(
         base, env=env, sac=sac, num_envs=num_envs, total_steps=pick(args.total_steps, base.total_steps),
         epochs=pick(args.epochs, base.epochs), eval_episodes=pick(args.eval_episodes, base.eval_episodes),
