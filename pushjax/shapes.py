@@ -9,7 +9,9 @@ Kinds (every object 4 cm tall, standing on the table, body origin at the footpri
 * ``L`` / ``T``: compounds of two / three boxes on one body (non-convex outlines);
 * each with its centre of mass moved off the geometric centre by up to ``com_offset_m`` in
   the table plane (an explicit ``<inertial>``: the pusher feels the offset, the task's d1 / d2
-  and the observation use the CoM, as the paper does).
+  and the observation use the CoM, as the paper does). The offset is about the bounding box's
+  centre, so a thin L's CoM can lie in its notch, outside the material; ``shapes.json`` records
+  ``com_in_material`` per shape.
 
 Families (``FAMILIES``): ``train`` draws from moderate ranges; ``eval`` from wider ones (longer,
 thinner, more sides, larger CoM offsets) with another seed, so an evaluation set is never a
@@ -108,6 +110,23 @@ def _prism_mesh(name: str, xy: np.ndarray) -> tuple[str, str]:
     return asset, geom
 
 
+def _rect(hx: float, hy: float, x: float = 0.0, y: float = 0.0) -> np.ndarray:
+    """Counter-clockwise corners of a box geom's footprint (body frame, m)."""
+    return np.array([[x - hx, y - hy], [x + hx, y - hy], [x + hx, y + hy], [x - hx, y + hy]])
+
+
+def _com_in_material(com_xy, pieces: list[np.ndarray]) -> bool:
+    """Whether the CoM (body frame, m) lies in one of the footprint's convex pieces (counter-
+    clockwise corners). An L whose arms are thin enough has its CoM in the notch: the pusher can
+    then reach the CoM without touching the object, which no convex object allows."""
+    p = np.asarray(com_xy, float)
+    for xy in pieces:
+        edge, rel = np.roll(xy, -1, axis=0) - xy, p - xy
+        if np.all(edge[:, 0] * rel[:, 1] - edge[:, 1] * rel[:, 0] >= -1e-12):
+            return True
+    return False
+
+
 def _convex_hull_2d(points: np.ndarray) -> np.ndarray:
     """Counter-clockwise hull (Andrew's monotone chain)."""
     pts = sorted(map(tuple, points))
@@ -134,7 +153,8 @@ def make_shape(kind: str, rng: np.random.Generator, fam: ShapeFamily, name: str)
         hx, hy = aspect * short / 2, short / 2
         inertial, off = _inertial(rng, fam, NOMINAL_MASS_KG, max(hx, hy))
         return Shape(name, kind, _body(name, inertial, _box_geom(name, hx, hy)),
-                     {"size_m": [2 * hx, 2 * hy], "com_offset_m": off})
+                     {"size_m": [2 * hx, 2 * hy], "com_offset_m": off,
+                      "com_in_material": _com_in_material(off, [_rect(hx, hy)])})
     if kind in ("polygon", "irregular"):
         n = int(rng.integers(fam.polygon_sides[0], fam.polygon_sides[1] + 1))
         radius = u(fam.polygon_radius_m)
@@ -152,18 +172,20 @@ def make_shape(kind: str, rng: np.random.Generator, fam: ShapeFamily, name: str)
         asset, geom = _prism_mesh(name, xy)
         inertial, off = _inertial(rng, fam, NOMINAL_MASS_KG, radius)
         return Shape(name, kind, _body(name, inertial, geom, asset),
-                     {"vertices": len(xy), "radius_m": radius, "com_offset_m": off})
+                     {"vertices": len(xy), "radius_m": radius, "com_offset_m": off,
+                      "com_in_material": _com_in_material(off, [xy])})
     if kind in ("L", "T"):
         length, width = u(fam.arm_length_m), u(fam.arm_width_m)
         hw, hl = width / 2, length / 2
         if kind == "L":  # a bar along x and a bar along y sharing the corner square
-            geoms = (_box_geom(f"{name}_a", hl, hw, 0.0, -hl + hw) +
-                     _box_geom(f"{name}_b", hw, hl - hw, -hl + hw, hw))
+            boxes = ((hl, hw, 0.0, -hl + hw), (hw, hl - hw, -hl + hw, hw))
         else:            # a bar along x at the top and a stem down from its middle
-            geoms = (_box_geom(f"{name}_a", hl, hw, 0.0, hl - hw) +
-                     _box_geom(f"{name}_b", hw, hl - hw, 0.0, -hw))
+            boxes = ((hl, hw, 0.0, hl - hw), (hw, hl - hw, 0.0, -hw))
+        geoms = "".join(_box_geom(f"{name}_{part}", *b) for part, b in zip("ab", boxes))
         inertial, off = _inertial(rng, fam, NOMINAL_MASS_KG, hl)
-        return Shape(name, kind, _body(name, inertial, geoms), {"arm_m": length, "width_m": width, "com_offset_m": off})
+        return Shape(name, kind, _body(name, inertial, geoms),
+                     {"arm_m": length, "width_m": width, "com_offset_m": off,
+                      "com_in_material": _com_in_material(off, [_rect(*b) for b in boxes])})
     raise ShapeFamilyError(f"unknown shape kind {kind!r}; choose one of {', '.join(KINDS)}")
 
 

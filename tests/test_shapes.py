@@ -55,6 +55,27 @@ def test_compounds_are_touching_boxes_without_overlap():
         assert np.isclose(max(gap), 0.0, atol=1e-5), kind  # they share a face, no more, no less
 
 
+def test_com_in_material_tells_a_notch_from_the_material():
+    # An L of arms 10 cm x 2 cm about its bounding square's centre: the centre is in the notch,
+    # a point 1 mm inside either arm is material; a convex polygon holds its centroid.
+    hl, w = 0.05, 0.02
+    arms = [shapes._rect(hl, w / 2, 0.0, -hl + w / 2), shapes._rect(w / 2, hl - w / 2, -hl + w / 2, w / 2)]
+    assert not shapes._com_in_material((0.0, 0.0), arms)
+    assert shapes._com_in_material((0.0, -hl + w - 0.001), arms)
+    assert shapes._com_in_material((-hl + w - 0.001, 0.02), arms)
+    assert not shapes._com_in_material((-hl + w + 0.001, 0.02), arms)
+    tri = np.array([[0.0, 0.0], [0.03, 0.0], [0.0, 0.03]])
+    assert shapes._com_in_material((0.01, 0.01), [tri]) and not shapes._com_in_material((0.02, 0.02), [tri])
+
+
+def test_the_shipped_evaluation_set_records_where_its_centres_of_mass_lie():
+    import json
+    import pathlib
+    index = json.loads((pathlib.Path(__file__).parents[1] / "mjcf/objects/eval_set/shapes.json").read_text())
+    assert sorted(n for n, v in index.items() if not v["com_in_material"]) == ["eval03_L", "eval04_T", "eval08_L"]
+    assert index == {s.name: json.loads(json.dumps({"kind": s.kind, **s.params})) for s in shapes.generate("eval", 10, 1)}
+
+
 def test_unknown_family_is_a_one_line_error(capsys, tmp_path):
     assert shapes.main(["--family", "blobs", "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
