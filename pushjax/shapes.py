@@ -54,12 +54,20 @@ class ShapeFamily:
     arm_length_m: tuple[float, float]        # L / T arms
     arm_width_m: tuple[float, float]
     com_offset_m: float                      # largest CoM offset from the centre, each axis
+    # Stratified sizes: the j-th of a family's n shapes of one kind draws its main size from the
+    # j-th of n equal slices of the range (box aspect, polygon radius, L/T arm length; an L/T's
+    # width from the slices in reverse, so the longest arms are the thinnest). A ten-shape family
+    # then spans each range instead of leaving it to the seed: its two L's are one squat and one
+    # long and thin, whose CoM lies in a notch the pusher fits into (an unstratified draw of seed 0
+    # had two squat L's, and its policy failed every L with such a notch, NOTES.md).
+    stratified: bool = False
 
 
 FAMILIES = {
     "train": ShapeFamily(kinds=KINDS, box_aspect=(1.0, 2.0), footprint_area_m2=(0.0025, 0.0045),
                          polygon_sides=(3, 7), polygon_radius_m=(0.03, 0.045), irregular_jitter=0.2,
-                         arm_length_m=(0.05, 0.08), arm_width_m=(0.025, 0.035), com_offset_m=0.01),
+                         arm_length_m=(0.05, 0.08), arm_width_m=(0.025, 0.035), com_offset_m=0.01,
+                         stratified=True),
     "eval": ShapeFamily(kinds=KINDS, box_aspect=(1.0, 3.0), footprint_area_m2=(0.002, 0.006),
                         polygon_sides=(3, 8), polygon_radius_m=(0.028, 0.05), irregular_jitter=0.3,
                         arm_length_m=(0.05, 0.10), arm_width_m=(0.022, 0.04), com_offset_m=0.015),
@@ -144,11 +152,23 @@ def _convex_hull_2d(points: np.ndarray) -> np.ndarray:
     return np.array(lower[:-1] + upper[:-1])
 
 
-def make_shape(kind: str, rng: np.random.Generator, fam: ShapeFamily, name: str) -> Shape:
-    """One object of ``kind`` drawn from ``fam``."""
+def _slice(r: tuple[float, float], j: int, n: int) -> tuple[float, float]:
+    """The j-th of n equal slices of the range r."""
+    lo, hi = r
+    return lo + (hi - lo) * j / n, lo + (hi - lo) * (j + 1) / n
+
+
+def make_shape(kind: str, rng: np.random.Generator, fam: ShapeFamily, name: str,
+               stratum: tuple[int, int] = (0, 1)) -> Shape:
+    """One object of ``kind`` drawn from ``fam``; ``stratum = (j, n)``: the j-th of n shapes of
+    this kind in a stratified family (``ShapeFamily.stratified``), whose main size comes from the
+    j-th slice of its range."""
     u = lambda r: float(rng.uniform(*r))  # noqa: E731
+    j, n_kind = stratum
+    main = lambda r: _slice(r, j, n_kind)              # noqa: E731
+    rev = lambda r: _slice(r, n_kind - 1 - j, n_kind)  # noqa: E731
     if kind == "box":
-        aspect, area = u(fam.box_aspect), u(fam.footprint_area_m2)
+        aspect, area = u(main(fam.box_aspect)), u(fam.footprint_area_m2)
         short = math.sqrt(area / aspect)
         hx, hy = aspect * short / 2, short / 2
         inertial, off = _inertial(rng, fam, NOMINAL_MASS_KG, max(hx, hy))
@@ -157,7 +177,7 @@ def make_shape(kind: str, rng: np.random.Generator, fam: ShapeFamily, name: str)
                       "com_in_material": _com_in_material(off, [_rect(hx, hy)])})
     if kind in ("polygon", "irregular"):
         n = int(rng.integers(fam.polygon_sides[0], fam.polygon_sides[1] + 1))
-        radius = u(fam.polygon_radius_m)
+        radius = u(main(fam.polygon_radius_m))
         phase = float(rng.uniform(0, 2 * math.pi))
         ang = phase + 2 * math.pi * np.arange(n) / n
         r = np.full(n, radius)
@@ -175,7 +195,7 @@ def make_shape(kind: str, rng: np.random.Generator, fam: ShapeFamily, name: str)
                      {"vertices": len(xy), "radius_m": radius, "com_offset_m": off,
                       "com_in_material": _com_in_material(off, [xy])})
     if kind in ("L", "T"):
-        length, width = u(fam.arm_length_m), u(fam.arm_width_m)
+        length, width = u(main(fam.arm_length_m)), u(rev(fam.arm_width_m))
         hw, hl = width / 2, length / 2
         if kind == "L":  # a bar along x and a bar along y sharing the corner square
             boxes = ((hl, hw, 0.0, -hl + hw), (hw, hl - hw, -hl + hw, hw))
@@ -193,8 +213,9 @@ def generate(family_name: str, count: int, seed: int) -> list[Shape]:
     """``count`` shapes of a family, cycling through its kinds; the same seed gives the same set."""
     fam = family(family_name)
     rng = np.random.default_rng([seed, sorted(FAMILIES).index(family_name)])
-    return [make_shape(fam.kinds[i % len(fam.kinds)], rng, fam, f"{family_name}{i:02d}_{fam.kinds[i % len(fam.kinds)]}")
-            for i in range(count)]
+    kinds = [fam.kinds[i % len(fam.kinds)] for i in range(count)]
+    strata = [(kinds[:i].count(k), kinds.count(k)) if fam.stratified else (0, 1) for i, k in enumerate(kinds)]
+    return [make_shape(k, rng, fam, f"{family_name}{i:02d}_{k}", strata[i]) for i, k in enumerate(kinds)]
 
 
 def write(shapes: list[Shape], out: pathlib.Path) -> list[pathlib.Path]:

@@ -55,6 +55,26 @@ def test_compounds_are_touching_boxes_without_overlap():
         assert np.isclose(max(gap), 0.0, atol=1e-5), kind  # they share a face, no more, no less
 
 
+def test_a_stratified_family_spans_its_size_ranges():
+    # Ten training shapes: two of each kind, one from each half of the main size's range; an L's
+    # or a T's width from the other half (the longest arms are the thinnest).
+    fam = shapes.FAMILIES["train"]
+    assert fam.stratified and not shapes.FAMILIES["eval"].stratified
+    mid = lambda r: (r[0] + r[1]) / 2  # noqa: E731
+    for seed in (0, 1, 2):
+        by_kind = {}
+        for s in shapes.generate("train", 10, seed):
+            by_kind.setdefault(s.kind, []).append(s.params)
+        for kind in ("L", "T"):
+            (a, b) = by_kind[kind]
+            assert a["arm_m"] < mid(fam.arm_length_m) <= b["arm_m"], (seed, kind)
+            assert a["width_m"] >= mid(fam.arm_width_m) > b["width_m"], (seed, kind)
+        (a, b) = by_kind["polygon"]
+        assert a["radius_m"] < mid(fam.polygon_radius_m) <= b["radius_m"]
+        (a, b) = by_kind["box"]
+        assert max(a["size_m"]) / min(a["size_m"]) < mid(fam.box_aspect) <= max(b["size_m"]) / min(b["size_m"])
+
+
 def test_com_in_material_tells_a_notch_from_the_material():
     # An L of arms 10 cm x 2 cm about its bounding square's centre: the centre is in the notch,
     # a point 1 mm inside either arm is material; a convex polygon holds its centroid.
