@@ -13,9 +13,10 @@ Kinds (every object 4 cm tall, standing on the table, body origin at the footpri
   centre, so a thin L's CoM can lie in its notch, outside the material; ``shapes.json`` records
   ``com_in_material`` per shape.
 
-Families (``FAMILIES``): ``train`` draws from moderate ranges; ``eval`` from wider ones (longer,
-thinner, more sides, larger CoM offsets) with another seed, so an evaluation set is never a
-training draw. Round objects are many-sided meshes: MJX has no cylinder-box collision.
+Families (``FAMILIES``): ``train`` draws from moderate ranges; ``train-stratified`` from the same
+ranges, each kind's sizes spread over them (``ShapeFamily.stratified``; the recommended one);
+``eval`` from wider ones (longer, thinner, more sides, larger CoM offsets) with another seed, so an
+evaluation set is never a training draw. Round objects are many-sided meshes: MJX has no cylinder-box collision.
 
   python -m pushjax.shapes --family eval --count 12 --seed 1 --out runs/shapes_eval
 """
@@ -66,8 +67,13 @@ class ShapeFamily:
 FAMILIES = {
     "train": ShapeFamily(kinds=KINDS, box_aspect=(1.0, 2.0), footprint_area_m2=(0.0025, 0.0045),
                          polygon_sides=(3, 7), polygon_radius_m=(0.03, 0.045), irregular_jitter=0.2,
-                         arm_length_m=(0.05, 0.08), arm_width_m=(0.025, 0.035), com_offset_m=0.01,
-                         stratified=True),
+                         arm_length_m=(0.05, 0.08), arm_width_m=(0.025, 0.035), com_offset_m=0.01),
+    # The train ranges, stratified: the recommended training family (``train`` is kept as it was,
+    # so that earlier runs and checkpoints, whose configuration names it, still mean the same shapes).
+    "train-stratified": ShapeFamily(kinds=KINDS, box_aspect=(1.0, 2.0), footprint_area_m2=(0.0025, 0.0045),
+                                    polygon_sides=(3, 7), polygon_radius_m=(0.03, 0.045), irregular_jitter=0.2,
+                                    arm_length_m=(0.05, 0.08), arm_width_m=(0.025, 0.035), com_offset_m=0.01,
+                                    stratified=True),
     "eval": ShapeFamily(kinds=KINDS, box_aspect=(1.0, 3.0), footprint_area_m2=(0.002, 0.006),
                         polygon_sides=(3, 8), polygon_radius_m=(0.028, 0.05), irregular_jitter=0.3,
                         arm_length_m=(0.05, 0.10), arm_width_m=(0.022, 0.04), com_offset_m=0.015),

@@ -1,4 +1,6 @@
 """pushjax.shapes: procedural objects that load, rest on the table and follow their family."""
+import dataclasses
+
 import mujoco
 import numpy as np
 import pytest
@@ -58,12 +60,13 @@ def test_compounds_are_touching_boxes_without_overlap():
 def test_a_stratified_family_spans_its_size_ranges():
     # Ten training shapes: two of each kind, one from each half of the main size's range; an L's
     # or a T's width from the other half (the longest arms are the thinnest).
-    fam = shapes.FAMILIES["train"]
-    assert fam.stratified and not shapes.FAMILIES["eval"].stratified
+    fam = shapes.FAMILIES["train-stratified"]
+    assert fam.stratified and not shapes.FAMILIES["eval"].stratified and not shapes.FAMILIES["train"].stratified
+    assert dataclasses.replace(fam, stratified=False) == shapes.FAMILIES["train"]  # the same ranges
     mid = lambda r: (r[0] + r[1]) / 2  # noqa: E731
     for seed in (0, 1, 2):
         by_kind = {}
-        for s in shapes.generate("train", 10, seed):
+        for s in shapes.generate("train-stratified", 10, seed):
             by_kind.setdefault(s.kind, []).append(s.params)
         for kind in ("L", "T"):
             (a, b) = by_kind[kind]
@@ -96,7 +99,13 @@ def test_the_shipped_evaluation_set_records_where_its_centres_of_mass_lie():
     assert index == {s.name: json.loads(json.dumps({"kind": s.kind, **s.params})) for s in shapes.generate("eval", 10, 1)}
 
 
+def test_the_unstratified_train_family_still_draws_the_shapes_earlier_runs_trained_on():
+    # checkpoints/contact_family (config: family train, seed 0, ten shapes) trained on these.
+    arms = [round(s.params["arm_m"], 3) for s in shapes.generate("train", 10, 0) if s.kind == "L"]
+    assert arms == [0.055, 0.053]
+
+
 def test_unknown_family_is_a_one_line_error(capsys, tmp_path):
     assert shapes.main(["--family", "blobs", "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "unknown object family 'blobs'" in err[0] and "train, eval" in err[0]
+    assert len(err) == 1 and "unknown object family 'blobs'" in err[0] and "train, train-stratified, eval" in err[0]
