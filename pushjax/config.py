@@ -182,7 +182,7 @@ class EnvConfig:
     object_name: str = TRAINING_OBJECT       # a built-in name, or None with object_xml
     object_xml: str | None = None            # path to a user object file (overrides the name)
     impl: Literal["auto", "jax", "warp"] = "auto"  # auto: warp where warp-lang imports, else jax
-    # Train on a family of procedural shapes (pushjax.shapes: "train" or "eval") instead of
+    # Train on a family of procedural shapes (pushjax.shapes.FAMILIES) instead of
     # one object: family_count shapes drawn with family_seed, one chosen per episode (MJX only).
     object_family: str | None = None
     family_count: int = 10
@@ -260,6 +260,8 @@ class TrainConfig:
                                   f"{', '.join(FAMILIES)}")
             if self.env.family_count < 1:
                 raise ConfigError(f"--family-count must be >= 1, got {self.env.family_count}")
+            if self.env.family_seed < 0:
+                raise ConfigError(f"--family-seed must be >= 0, got {self.env.family_seed}")
         if self.num_envs < 1:
             raise ConfigError(f"--num-envs must be >= 1, got {self.num_envs}")
         if self.epochs < 1:

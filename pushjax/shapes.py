@@ -9,8 +9,8 @@ Kinds (every object 4 cm tall, standing on the table, body origin at the footpri
 * ``L`` / ``T``: compounds of two / three boxes on one body (non-convex outlines);
 * each with its centre of mass moved off the geometric centre by up to ``com_offset_m`` in
   the table plane (an explicit ``<inertial>``: the pusher feels the offset, the task's d1 / d2
-  and the observation use the CoM, as the paper does). The offset is about the bounding box's
-  centre, so a thin L's CoM can lie in its notch, outside the material; ``shapes.json`` records
+  and the observation use the CoM, as the paper does). The offset is about the footprint's
+  centre (an L's or a T's bounding square, a polygon's mean corner), so a thin L's CoM can lie in its notch, outside the material; ``shapes.json`` records
   ``com_in_material`` per shape.
 
 Families (``FAMILIES``): ``train`` draws from moderate ranges; ``train-stratified`` from the same
@@ -30,6 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pushjax.atomic import atomic_write
 from pushjax.errors import PushjaxError
 
 HALF_HEIGHT_M = 0.02        # every object 4 cm tall (as mjcf/objects/generate.py)
@@ -59,24 +60,30 @@ class ShapeFamily:
     # j-th of n equal slices of the range (box aspect, polygon radius, L/T arm length; an L/T's
     # width from the slices in reverse, so the longest arms are the thinnest). A ten-shape family
     # then spans each range instead of leaving it to the seed: its two L's are one squat and one
-    # long and thin, whose CoM lies in a notch the pusher fits into (an unstratified draw of seed 0
-    # had two squat L's, and its policy failed every L with such a notch, NOTES.md).
+    # long and thin, with a notch the pusher fits into, whose CoM usually lies in it (~84 % of
+    # seeds; in family seed 0 it lies 0.2 mm inside the inner corner). An unstratified draw of
+    # seed 0 had two squat L's, and its policy failed every L with such a notch (NOTES.md).
     stratified: bool = False
+    # The family's own random stream (np.random.default_rng([seed, stream])): fixed per family,
+    # so that adding a family never changes another's shapes (earlier runs name them).
+    stream: int = 0
 
 
 FAMILIES = {
     "train": ShapeFamily(kinds=KINDS, box_aspect=(1.0, 2.0), footprint_area_m2=(0.0025, 0.0045),
                          polygon_sides=(3, 7), polygon_radius_m=(0.03, 0.045), irregular_jitter=0.2,
-                         arm_length_m=(0.05, 0.08), arm_width_m=(0.025, 0.035), com_offset_m=0.01),
+                         arm_length_m=(0.05, 0.08), arm_width_m=(0.025, 0.035), com_offset_m=0.01,
+                         stream=1),
     # The train ranges, stratified: the recommended training family (``train`` is kept as it was,
     # so that earlier runs and checkpoints, whose configuration names it, still mean the same shapes).
     "train-stratified": ShapeFamily(kinds=KINDS, box_aspect=(1.0, 2.0), footprint_area_m2=(0.0025, 0.0045),
                                     polygon_sides=(3, 7), polygon_radius_m=(0.03, 0.045), irregular_jitter=0.2,
                                     arm_length_m=(0.05, 0.08), arm_width_m=(0.025, 0.035), com_offset_m=0.01,
-                                    stratified=True),
+                                    stratified=True, stream=2),
     "eval": ShapeFamily(kinds=KINDS, box_aspect=(1.0, 3.0), footprint_area_m2=(0.002, 0.006),
                         polygon_sides=(3, 8), polygon_radius_m=(0.028, 0.05), irregular_jitter=0.3,
-                        arm_length_m=(0.05, 0.10), arm_width_m=(0.022, 0.04), com_offset_m=0.015),
+                        arm_length_m=(0.05, 0.10), arm_width_m=(0.022, 0.04), com_offset_m=0.015,
+                        stream=0),
 }
 
 
@@ -160,6 +167,8 @@ def _convex_hull_2d(points: np.ndarray) -> np.ndarray:
 
 def _slice(r: tuple[float, float], j: int, n: int) -> tuple[float, float]:
     """The j-th of n equal slices of the range r."""
+    if n == 1:
+        return r
     lo, hi = r
     return lo + (hi - lo) * j / n, lo + (hi - lo) * (j + 1) / n
 
@@ -218,7 +227,7 @@ def make_shape(kind: str, rng: np.random.Generator, fam: ShapeFamily, name: str,
 def generate(family_name: str, count: int, seed: int) -> list[Shape]:
     """``count`` shapes of a family, cycling through its kinds; the same seed gives the same set."""
     fam = family(family_name)
-    rng = np.random.default_rng([seed, sorted(FAMILIES).index(family_name)])
+    rng = np.random.default_rng([seed, fam.stream])
     kinds = [fam.kinds[i % len(fam.kinds)] for i in range(count)]
     strata = [(kinds[:i].count(k), kinds.count(k)) if fam.stratified else (0, 1) for i, k in enumerate(kinds)]
     return [make_shape(k, rng, fam, f"{family_name}{i:02d}_{k}", strata[i]) for i, k in enumerate(kinds)]
@@ -227,13 +236,12 @@ def generate(family_name: str, count: int, seed: int) -> list[Shape]:
 def write(shapes: list[Shape], out: pathlib.Path) -> list[pathlib.Path]:
     """One ``NAME.xml`` per shape and ``shapes.json`` (kind and parameters) in ``out``."""
     out.mkdir(parents=True, exist_ok=True)
-    paths = []
-    for s in shapes:
-        path = out / f"{s.name}.xml"
-        path.write_text(s.xml)
-        paths.append(path)
-    (out / "shapes.json").write_text(json.dumps({s.name: {"kind": s.kind, **s.params} for s in shapes}, indent=2))
-    return paths
+    files = {out / f"{s.name}.xml": s.xml for s in shapes}
+    files[out / "shapes.json"] = json.dumps({s.name: {"kind": s.kind, **s.params} for s in shapes}, indent=2)
+    for path, text in files.items():  # atomic, and only when changed: parallel runs share the cache
+        if not (path.is_file() and path.read_text() == text):
+            atomic_write(path, text.encode())
+    return list(files)[:-1]
 
 
 def family_files(family_name: str, count: int, seed: int) -> list[pathlib.Path]:

@@ -62,7 +62,7 @@ def test_a_stratified_family_spans_its_size_ranges():
     # or a T's width from the other half (the longest arms are the thinnest).
     fam = shapes.FAMILIES["train-stratified"]
     assert fam.stratified and not shapes.FAMILIES["eval"].stratified and not shapes.FAMILIES["train"].stratified
-    assert dataclasses.replace(fam, stratified=False) == shapes.FAMILIES["train"]  # the same ranges
+    assert dataclasses.replace(fam, stratified=False, stream=1) == shapes.FAMILIES["train"]  # the same ranges
     mid = lambda r: (r[0] + r[1]) / 2  # noqa: E731
     for seed in (0, 1, 2):
         by_kind = {}
@@ -101,8 +101,33 @@ def test_the_shipped_evaluation_set_records_where_its_centres_of_mass_lie():
 
 def test_the_unstratified_train_family_still_draws_the_shapes_earlier_runs_trained_on():
     # checkpoints/contact_family (config: family train, seed 0, ten shapes) trained on these.
-    arms = [round(s.params["arm_m"], 3) for s in shapes.generate("train", 10, 0) if s.kind == "L"]
-    assert arms == [0.055, 0.053]
+    # Digests of the object files as generated before train-stratified existed (commit da26455).
+    import hashlib
+    digest = lambda n: hashlib.sha256("".join(s.xml for s in shapes.generate("train", n, 0)).encode()).hexdigest()  # noqa: E731
+    assert digest(10) == "9ac67f2a714f5e3c1426bae8920a78bab9883255805dfd67297d624d42e13616"
+    assert digest(30) == "ce444affea80911613a73b794d9291bf9e867186e27f559532cceca6d929a98c"
+
+
+def test_fewer_shapes_than_kinds_or_uneven_strata_still_draw_within_the_ranges():
+    fam = shapes.FAMILIES["train-stratified"]
+    for count in (1, 3, 12):
+        drawn = shapes.generate("train-stratified", count, 0)
+        assert len(drawn) == count
+        for s in drawn:
+            if s.kind in ("L", "T"):
+                assert fam.arm_length_m[0] <= s.params["arm_m"] <= fam.arm_length_m[1]
+                assert fam.arm_width_m[0] <= s.params["width_m"] <= fam.arm_width_m[1]
+
+
+def test_writing_a_family_again_leaves_unchanged_files_alone(tmp_path):
+    drawn = shapes.generate("train", 3, 0)
+    paths = shapes.write(drawn, tmp_path)
+    before = [p.stat().st_mtime_ns for p in paths]
+    import time
+    time.sleep(0.01)
+    assert shapes.write(drawn, tmp_path) == paths
+    assert [p.stat().st_mtime_ns for p in paths] == before
+    assert [p.read_text() for p in paths] == [s.xml for s in drawn]
 
 
 def test_unknown_family_is_a_one_line_error(capsys, tmp_path):

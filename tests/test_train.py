@@ -143,6 +143,13 @@ def test_invalid_options_give_one_line_errors(capsys, argv, msg):
     assert msg in err and "Traceback" not in err
 
 
+def test_a_negative_family_seed_is_a_one_line_error(capsys):
+    import train
+    assert train.main(["--object-family", "train", "--family-seed", "-1"]) == 2
+    err = capsys.readouterr().err
+    assert "--family-seed must be >= 0" in err and "Traceback" not in err
+
+
 def test_unreadable_resume_directory(capsys, tmp_path):
     import train
     assert train.main(["--resume", str(tmp_path / "missing")]) == 2
