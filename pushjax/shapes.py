@@ -10,13 +10,14 @@ Kinds (every object 4 cm tall, standing on the table, body origin at the footpri
 * each with its centre of mass moved off the geometric centre by up to ``com_offset_m`` in
   the table plane (an explicit ``<inertial>``: the pusher feels the offset, the task's d1 / d2
   and the observation use the CoM, as the paper does). The offset is about the footprint's
-  centre (an L's or a T's bounding square, a polygon's mean corner), so a thin L's CoM can lie in its notch, outside the material; ``shapes.json`` records
-  ``com_in_material`` per shape.
+  centre (an L's or a T's bounding square, a polygon's mean corner), so a thin L's CoM can lie
+  in its notch, outside the material; ``shapes.json`` records ``com_in_material`` per shape.
 
 Families (``FAMILIES``): ``train`` draws from moderate ranges; ``train-stratified`` from the same
 ranges, each kind's sizes spread over them (``ShapeFamily.stratified``; the recommended one);
 ``eval`` from wider ones (longer, thinner, more sides, larger CoM offsets) with another seed, so an
-evaluation set is never a training draw. Round objects are many-sided meshes: MJX has no cylinder-box collision.
+evaluation set is never a training draw. Round objects are many-sided meshes: MJX has no
+cylinder-box collision.
 
   python -m pushjax.shapes --family eval --count 12 --seed 1 --out runs/shapes_eval
 """
@@ -26,6 +27,7 @@ import json
 import math
 import pathlib
 import sys
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -69,17 +71,14 @@ class ShapeFamily:
     stream: int = 0
 
 
+_TRAIN = ShapeFamily(kinds=KINDS, box_aspect=(1.0, 2.0), footprint_area_m2=(0.0025, 0.0045),
+                     polygon_sides=(3, 7), polygon_radius_m=(0.03, 0.045), irregular_jitter=0.2,
+                     arm_length_m=(0.05, 0.08), arm_width_m=(0.025, 0.035), com_offset_m=0.01, stream=1)
 FAMILIES = {
-    "train": ShapeFamily(kinds=KINDS, box_aspect=(1.0, 2.0), footprint_area_m2=(0.0025, 0.0045),
-                         polygon_sides=(3, 7), polygon_radius_m=(0.03, 0.045), irregular_jitter=0.2,
-                         arm_length_m=(0.05, 0.08), arm_width_m=(0.025, 0.035), com_offset_m=0.01,
-                         stream=1),
+    "train": _TRAIN,
     # The train ranges, stratified: the recommended training family (``train`` is kept as it was,
     # so that earlier runs and checkpoints, whose configuration names it, still mean the same shapes).
-    "train-stratified": ShapeFamily(kinds=KINDS, box_aspect=(1.0, 2.0), footprint_area_m2=(0.0025, 0.0045),
-                                    polygon_sides=(3, 7), polygon_radius_m=(0.03, 0.045), irregular_jitter=0.2,
-                                    arm_length_m=(0.05, 0.08), arm_width_m=(0.025, 0.035), com_offset_m=0.01,
-                                    stratified=True, stream=2),
+    "train-stratified": dataclasses.replace(_TRAIN, stratified=True, stream=2),
     "eval": ShapeFamily(kinds=KINDS, box_aspect=(1.0, 3.0), footprint_area_m2=(0.002, 0.006),
                         polygon_sides=(3, 8), polygon_radius_m=(0.028, 0.05), irregular_jitter=0.3,
                         arm_length_m=(0.05, 0.10), arm_width_m=(0.022, 0.04), com_offset_m=0.015,

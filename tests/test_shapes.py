@@ -96,14 +96,16 @@ def test_the_shipped_evaluation_set_records_where_its_centres_of_mass_lie():
     import pathlib
     index = json.loads((pathlib.Path(__file__).parents[1] / "mjcf/objects/eval_set/shapes.json").read_text())
     assert sorted(n for n, v in index.items() if not v["com_in_material"]) == ["eval03_L", "eval04_T", "eval08_L"]
-    assert index == {s.name: json.loads(json.dumps({"kind": s.kind, **s.params})) for s in shapes.generate("eval", 10, 1)}
+    drawn = shapes.generate("eval", 10, 1)
+    assert index == {s.name: json.loads(json.dumps({"kind": s.kind, **s.params})) for s in drawn}
 
 
 def test_the_unstratified_train_family_still_draws_the_shapes_earlier_runs_trained_on():
     # checkpoints/contact_family (config: family train, seed 0, ten shapes) trained on these.
     # Digests of the object files as generated before train-stratified existed (commit da26455).
     import hashlib
-    digest = lambda n: hashlib.sha256("".join(s.xml for s in shapes.generate("train", n, 0)).encode()).hexdigest()  # noqa: E731
+    def digest(n):
+        return hashlib.sha256("".join(s.xml for s in shapes.generate("train", n, 0)).encode()).hexdigest()
     assert digest(10) == "9ac67f2a714f5e3c1426bae8920a78bab9883255805dfd67297d624d42e13616"
     assert digest(30) == "ce444affea80911613a73b794d9291bf9e867186e27f559532cceca6d929a98c"
 
