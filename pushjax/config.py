@@ -249,6 +249,9 @@ class TrainConfig:
     # and Ctrl-C are seen between calls); evaluations run ceil(max_steps / this) calls.
     steps_per_call: int = 20
     save_replay_buffer: bool = False         # pushjax learner: RUN/last also holds the buffer
+    # pushjax learner: a checkpoint directory whose networks this run starts from (fine-tuning;
+    # pushjax.training.warm_start says what carries over); None: fresh networks.
+    init_from: str | None = None
 
     def validate(self) -> "TrainConfig":
         self.env.task.validate()
@@ -292,7 +295,8 @@ class TrainConfig:
             brax_lacks = [name for name, value, default in (
                 ("--alpha-init", self.sac.alpha_init, 1.0), ("--target-entropy", self.sac.target_entropy, None),
                 ("--weight-decay", self.sac.weight_decay, 0.0), ("--save-replay-buffer", self.save_replay_buffer, False),
-                ("--n-step", self.sac.n_step, 1), ("--demo-fraction", self.sac.demo_fraction, 0.0))
+                ("--n-step", self.sac.n_step, 1), ("--demo-fraction", self.sac.demo_fraction, 0.0),
+                ("--init-from", self.init_from, None))
                 if value != default]
             if brax_lacks:
                 raise ConfigError(f"--algo brax has no {', '.join(brax_lacks)} (Brax's sac.train lacks "

@@ -289,3 +289,22 @@ def test_scripted_exploration_drives_the_training_episodes_to_the_target(tmp_pat
     last = res.records[-1]
     assert last["train_episodes"] >= 4 and last["train_success_rate"] >= 0.75
     assert last["success_rate"] <= 0.5  # an actor trained on 320 steps does not push yet
+
+
+def test_init_from_starts_a_new_run_with_the_sources_networks(fixed_run, tmp_path):
+    """--init-from: a new run at step 0 whose actor and critics are the source's. 8 env steps
+    stay below min_replay (16): no gradient update, so the networks must be unchanged."""
+    from pushjax.training import sac
+    d, _ = fixed_run
+    res = sac.train(tiny(0.2, 8, init_from=str(d / "last")), tmp_path, quiet=True)
+    src, got = saved_learner_state(d / "last"), saved_learner_state(tmp_path / "last")
+    assert res.records[0]["env_steps"] == 0 and int(got["env_steps"]) == 8 and int(got["grad_steps"]) == 0
+    for part in ("policy_params", "q_params", "target_q_params"):
+        for a, b in zip(jax_leaves(src[part]), jax_leaves(got[part])):
+            np.testing.assert_array_equal(a, b)
+    assert json.loads((tmp_path / "config.json").read_text())["config"]["init_from"] == str(d / "last")
+
+
+def jax_leaves(tree):
+    import jax
+    return jax.tree.leaves(tree)

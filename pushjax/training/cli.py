@@ -8,6 +8,7 @@
   python train.py --reward baseline --seed 1
   python train.py --resume runs/contact-s0      # continue a killed run
   python train.py --resume runs/contact-s0 --total-steps 960000 --epochs 12   # extend a finished one
+  python train.py --object-family train-stratified ... --init-from runs/fam-s0/last   # fine-tune on new shapes
   python train.py --preset fast --seed 3 --print-config   # show the configuration, train nothing
 
 Options default to the preset (fast unless --preset names another); where a preset is
@@ -95,6 +96,10 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--resume", type=pathlib.Path, metavar="DIR",
                    help="continue the run in DIR from its last checkpoint (learner state restored); "
                         "only --total-steps / --epochs (to extend it) and --impl may change")
+    p.add_argument("--init-from", type=pathlib.Path, metavar="CHECKPOINT",
+                   help="fine-tune: a new run (its own options, step 0, empty buffer) whose networks start "
+                        "from CHECKPOINT (e.g. runs/X/last: actor, critics, normalizer; a policy-only one: "
+                        "actor and normalizer); same observation options and --hidden (pushjax learner)")
     g = p.add_argument_group("SAC (defaults: the preset; in brackets: the paper)")
     g.add_argument("--batch-size", type=_positive_int, help="minibatch size (paper 100)")
     g.add_argument("--learning-rate", "--lr", type=float, help="Adam learning rate (paper 1e-3)")
@@ -208,7 +213,8 @@ def build_config(args):
         epochs=pick(args.epochs, base.epochs), eval_episodes=pick(args.eval_episodes, base.eval_episodes),
         seed=args.seed, devices=args.devices, algo=pick(args.algo, base.algo),
         steps_per_call=pick(args.steps_per_call, base.steps_per_call),
-        save_replay_buffer=pick(args.save_replay_buffer, base.save_replay_buffer))
+        save_replay_buffer=pick(args.save_replay_buffer, base.save_replay_buffer),
+        init_from=None if args.init_from is None else str(args.init_from))
 
 
 def extend_for_resume(cfg, args):
@@ -268,6 +274,10 @@ def run_config(args):
     out = args.out or default_out(cfg)
     if args.print_config:
         return cfg, out
+    if cfg.init_from is not None:  # the checkpoint's metadata, before anything is built
+        from pushjax.training import warm_start  # noqa: PLC0415
+
+        warm_start.check(cfg, cfg.init_from)
     if (out / "last").exists():
         raise ConfigError(f"{out} already holds a run; use --resume {out} or another --out")
     if (out / "metrics.jsonl").exists():  # killed before its first checkpoint: nothing to resume

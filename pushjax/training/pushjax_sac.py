@@ -22,7 +22,7 @@ from pushjax.config import TrainConfig
 from pushjax.mjx_env import PushEnv
 from pushjax.training import checkpoint as ckpt
 from pushjax.training import learner as lrn
-from pushjax.training import replay
+from pushjax.training import replay, warm_start
 from pushjax.training.logs import StartupClock
 from pushjax.wrappers import wrap_for_training
 
@@ -134,6 +134,8 @@ def run(cfg: TrainConfig, devices: int, steps: int, epochs: int, resume, sink, *
     k_env, k_eval = (jax.random.fold_in(k, jax.process_index()) for k in (k_env, k_eval))
     state = jax.jit(learner.init)(k_init)  # one program, not a few hundred eager ops
     buffer_r = lrn.replicate(learner.init_buffer(), devices)
+    if resume is None and cfg.init_from is not None:  # fine-tuning: the networks of another run
+        state = warm_start.apply(jax.device_get(state), cfg.init_from, learner.learn_alpha)
     if resume is not None:
         state = ckpt.restore(state, resume.learner_state, "learner state")
         if resume.replay_buffer is not None:  # saved by a run on the same number of devices

@@ -14,7 +14,9 @@ and, when it is the best so far, ``RUN/best``; ``RUN/final`` at the end.
 What ``--resume`` restores: the whole learner state (policy, normalizer, critics and targets,
 log-alpha, optimizer states, step counters, random key) and, with ``save_replay_buffer``
 (pushjax learner), the replay buffer; otherwise the buffer refills from the environments. The
-environments' in-flight episodes restart.
+environments' in-flight episodes restart. ``cfg.init_from`` (``--init-from``) is the other way
+to start from a checkpoint: a new run, only the networks carried over
+(``pushjax.training.warm_start``).
 """
 from __future__ import annotations
 
@@ -105,6 +107,10 @@ def train(cfg: TrainConfig, run_dir: str | pathlib.Path, *, resume_dir: str | pa
     run_dir = pathlib.Path(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
     resume = resume_point(pathlib.Path(resume_dir)) if resume_dir is not None else None
+    if resume is None and cfg.init_from is not None:
+        from pushjax.training import warm_start  # noqa: PLC0415
+
+        warm_start.check(cfg, cfg.init_from)  # before config.json is written
     start_step, start_epoch = (resume.env_steps, resume.epoch) if resume else (0, 0)
     devices = cfg.devices or jax.local_device_count()
     if devices > jax.local_device_count():
