@@ -298,11 +298,15 @@ def test_init_from_starts_a_new_run_with_the_sources_networks(fixed_run, tmp_pat
     d, _ = fixed_run
     res = sac.train(tiny(0.2, 8, init_from=str(d / "last")), tmp_path, quiet=True)
     src, got = saved_learner_state(d / "last"), saved_learner_state(tmp_path / "last")
+    assert int(src["grad_steps"]) > 0  # the source trained: a fresh seed-0 init would differ from it
     assert res.records[0]["env_steps"] == 0 and int(got["env_steps"]) == 8 and int(got["grad_steps"]) == 0
     for part in ("policy_params", "q_params", "target_q_params"):
-        for a, b in zip(jax_leaves(src[part]), jax_leaves(got[part])):
-            np.testing.assert_array_equal(a, b)
-    assert json.loads((tmp_path / "config.json").read_text())["config"]["init_from"] == str(d / "last")
+        a, b = jax_leaves(src[part]), jax_leaves(got[part])
+        assert len(a) == len(b) > 0
+        for x, y in zip(a, b):
+            np.testing.assert_array_equal(x, y)
+    warm = json.loads((tmp_path / "config.json").read_text())["warm_start"]
+    assert warm["path"] == str(d / "last") and warm["carries"] == "learner" and warm["env_steps"] >= 120
 
 
 def jax_leaves(tree):

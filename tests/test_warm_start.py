@@ -49,10 +49,14 @@ def test_a_learner_checkpoint_gives_actor_critics_and_normalizer_but_not_counter
         assert tree_equal(getattr(got, field), getattr(fresh, field)), field
 
 
-def test_a_run_that_learns_alpha_starts_from_the_sources_alpha(source):
-    d, _, src = source
+def test_alpha_carries_over_only_when_both_runs_learn_it(tmp_path, source):
+    d_fixed, _, src = source
     fresh = jax.device_get(toy(CFG).init(jax.random.PRNGKey(0)))
-    assert float(warm_start.apply(fresh, d, learn_alpha=True).log_alpha) == pytest.approx(float(src.log_alpha))
+    assert float(warm_start.apply(fresh, d_fixed, learn_alpha=True).log_alpha) == float(fresh.log_alpha)
+    auto = dataclasses.replace(CFG, sac=dataclasses.replace(CFG.sac, alpha=None))
+    d_auto = ckpt.save(tmp_path / "auto", auto, lrn.policy_params(src), env_steps=1, epoch=1, learner_state=src)
+    assert float(warm_start.apply(fresh, d_auto, learn_alpha=True).log_alpha) == pytest.approx(float(src.log_alpha))
+    assert float(warm_start.apply(fresh, d_auto, learn_alpha=False).log_alpha) == float(fresh.log_alpha)
 
 
 def test_a_policy_only_checkpoint_gives_the_actor_and_normalizer_and_fresh_critics(source):
@@ -69,9 +73,48 @@ def test_check_says_what_the_checkpoint_holds(source):
     assert warm_start.check(CFG, policy_only) == warm_start.POLICY
 
 
+def with_task(cfg, **task):
+    return dataclasses.replace(cfg, env=dataclasses.replace(cfg.env, task=TaskConfig(**task)))
+
+
+def test_optimizer_settings_may_differ(source):
+    """Only the networks are read: a source trained with Adam fine-tunes with AdamW."""
+    d, _, src = source
+    cfg = dataclasses.replace(CFG, sac=dataclasses.replace(CFG.sac, weight_decay=1e-4))
+    fresh = jax.device_get(toy(cfg).init(jax.random.PRNGKey(0)))
+    got = warm_start.apply(fresh, d, learn_alpha=False)
+    assert tree_equal(got.policy_params, src.policy_params) and tree_equal(got.policy_opt, fresh.policy_opt)
+
+
+def test_a_brax_checkpoint_gives_its_policy(tmp_path, source):
+    """--algo brax saves Brax's own training state as the learner state: only its policy fits."""
+    _, _, src = source
+    brax_cfg = dataclasses.replace(CFG, algo="brax")
+    d = ckpt.save(tmp_path / "brax", brax_cfg, lrn.policy_params(src), env_steps=1, epoch=1,
+                  learner_state={"normalizer_params": {}, "policy_params": {}})
+    assert warm_start.check(CFG, d) == warm_start.POLICY
+    fresh = jax.device_get(toy(CFG).init(jax.random.PRNGKey(0)))
+    got = warm_start.apply(fresh, d, learn_alpha=False)
+    assert tree_equal(got.policy_params, src.policy_params) and tree_equal(got.q_params, fresh.q_params)
+
+
+def test_the_observation_layout_must_match_not_only_its_size(tmp_path, source):
+    """A random target and the object's yaw both add two terms: same size, other meaning."""
+    _, _, src = source
+    d = ckpt.save(tmp_path / "rt", with_task(CFG, randomize_target=True), lrn.policy_params(src), env_steps=1,
+                  epoch=1)
+    with pytest.raises(ConfigError, match="observation .*--observe-object-yaw, --randomize-target"):
+        warm_start.check(with_task(CFG, observe_object_yaw=True), d)
+
+
+def test_a_run_directory_instead_of_its_checkpoint_gets_a_hint(source):
+    d, _, _ = source
+    with pytest.raises(ConfigError, match="pass RUN/last or RUN/best"):
+        warm_start.check(CFG, d.parent)
+
+
 @pytest.mark.parametrize("change, words", [
-    (lambda c: dataclasses.replace(c, env=dataclasses.replace(c.env, task=TaskConfig(randomize_target=True))),
-     ("observation size", "--randomize-target")),
+    (lambda c: with_task(c, randomize_target=True), ("observation", "--randomize-target")),
     (lambda c: dataclasses.replace(c, sac=dataclasses.replace(c.sac, hidden_sizes=(16, 16))), ("--hidden",)),
     (lambda c: dataclasses.replace(c, sac=dataclasses.replace(c.sac, critic_layer_norm=True)),
      ("--critic-layer-norm",)),
@@ -82,6 +125,12 @@ def test_a_checkpoint_that_does_not_fit_is_a_one_line_error(source, change, word
         warm_start.check(change(CFG), d)
     msg = str(exc.value)
     assert "\n" not in msg and str(d) in msg and all(w in msg for w in words)
+
+
+def test_a_policy_only_source_may_differ_in_critic_layer_norm(source):
+    _, policy_only, _ = source
+    cfg = dataclasses.replace(CFG, sac=dataclasses.replace(CFG.sac, critic_layer_norm=True))
+    assert warm_start.check(cfg, policy_only) == warm_start.POLICY  # its critics start fresh anyway
 
 
 def test_a_missing_checkpoint_is_a_one_line_error(tmp_path):
@@ -101,12 +150,12 @@ def test_train_refuses_an_unfit_checkpoint_before_building_anything(capsys, tmp_
     out = tmp_path / "run"
     assert train.main(["--preset", "smoke", "--randomize-target", "--init-from", str(d), "--out", str(out)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "observation size" in err[0] and "Traceback" not in err[0]
+    assert len(err) == 1 and "observation" in err[0] and "Traceback" not in err[0]
     assert not out.exists()
 
 
 def test_resume_refuses_init_from(capsys, tmp_path, source):
     import train
     d, _, _ = source
-    assert train.main(["--resume", str(tmp_path), "--init-from", str(d)]) == 2
-    assert "--init-from" in capsys.readouterr().err
+    assert train.main(["--resume", str(d.parent), "--init-from", str(d)]) == 2  # d.parent holds last/
+    assert "drop --init-from" in capsys.readouterr().err

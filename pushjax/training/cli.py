@@ -98,8 +98,9 @@ def parser() -> argparse.ArgumentParser:
                         "only --total-steps / --epochs (to extend it) and --impl may change")
     p.add_argument("--init-from", type=pathlib.Path, metavar="CHECKPOINT",
                    help="fine-tune: a new run (its own options, step 0, empty buffer) whose networks start "
-                        "from CHECKPOINT (e.g. runs/X/last: actor, critics, normalizer; a policy-only one: "
-                        "actor and normalizer); same observation options and --hidden (pushjax learner)")
+                        "from CHECKPOINT (runs/X/last: actor, critics, normalizer; a policy-only one: "
+                        "actor and normalizer); same observation options and --hidden (pushjax learner; "
+                        "README)")
     g = p.add_argument_group("SAC (defaults: the preset; in brackets: the paper)")
     g.add_argument("--batch-size", type=_positive_int, help="minibatch size (paper 100)")
     g.add_argument("--learning-rate", "--lr", type=float, help="Adam learning rate (paper 1e-3)")
@@ -214,7 +215,7 @@ def build_config(args):
         seed=args.seed, devices=args.devices, algo=pick(args.algo, base.algo),
         steps_per_call=pick(args.steps_per_call, base.steps_per_call),
         save_replay_buffer=pick(args.save_replay_buffer, base.save_replay_buffer),
-        init_from=None if args.init_from is None else str(args.init_from))
+        init_from=None if args.init_from is None else str(args.init_from.resolve()))
 
 
 def extend_for_resume(cfg, args):

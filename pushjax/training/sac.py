@@ -107,10 +107,14 @@ def train(cfg: TrainConfig, run_dir: str | pathlib.Path, *, resume_dir: str | pa
     run_dir = pathlib.Path(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
     resume = resume_point(pathlib.Path(resume_dir)) if resume_dir is not None else None
+    warm = None  # --init-from: which checkpoint, what carries over (recorded in config.json)
     if resume is None and cfg.init_from is not None:
         from pushjax.training import warm_start  # noqa: PLC0415
 
-        warm_start.check(cfg, cfg.init_from)  # before config.json is written
+        carries = warm_start.check(cfg, cfg.init_from)  # one-line ConfigError when it does not fit
+        source = ckpt.read_meta(cfg.init_from)
+        warm = {"path": cfg.init_from, "carries": carries, "env_steps": source.get("env_steps"),
+                "created": source.get("created")}
     start_step, start_epoch = (resume.env_steps, resume.epoch) if resume else (0, 0)
     devices = cfg.devices or jax.local_device_count()
     if devices > jax.local_device_count():
@@ -125,7 +129,7 @@ def train(cfg: TrainConfig, run_dir: str | pathlib.Path, *, resume_dir: str | pa
     (run_dir / "config.json").write_text(json.dumps(
         {"config": to_dict(cfg), "devices": devices, "device_kind": jax.devices()[0].device_kind,
          "backend": jax.default_backend(), "resumed_from": str(resume_dir) if resume_dir else None,
-         "start_step": start_step, "versions": ckpt.package_versions()}, indent=2))
+         "start_step": start_step, "warm_start": warm, "versions": ckpt.package_versions()}, indent=2))
 
     logger = RunLogger(run_dir, cfg.total_steps, cfg.epochs, start_step, quiet=quiet, t0=started_at)
     sink = EpochSink(cfg, run_dir, logger, devices, start_epoch, start_step,
