@@ -14,8 +14,9 @@ Kinds (every object 4 cm tall, standing on the table, body origin at the footpri
   in its notch, outside the material; ``shapes.json`` records ``com_in_material`` per shape.
 
 Families (``FAMILIES``): ``train`` draws from moderate ranges; ``train-stratified`` from the same
-ranges, each kind's sizes spread over them (``ShapeFamily.stratified``; the recommended one);
-``eval`` from wider ones (longer, thinner, more sides, larger CoM offsets) with another seed, so an
+ranges, each kind's sizes spread over them (``ShapeFamily.stratified``); ``train-stable`` is
+``train-stratified`` with every shape narrower than ``min_width_m`` (an irregular sliver that
+topples when pushed) drawn again (the recommended one); ``eval`` from wider ones (longer, thinner, more sides, larger CoM offsets) with another seed, so an
 evaluation set is never a training draw. Round objects are many-sided meshes: MJX has no
 cylinder-box collision.
 
@@ -66,6 +67,13 @@ class ShapeFamily:
     # seeds; in family seed 0 it lies 0.2 mm inside the inner corner). An unstratified draw of
     # seed 0 had two squat L's, and its policy failed every L with such a notch (NOTES.md).
     stratified: bool = False
+    # Narrowest footprint allowed (m; the convex hull's smallest width, ``shapes.json``'s
+    # ``min_width_m``): a narrower draw is drawn again from its own stream, so the family's other
+    # shapes stay as without the limit. Only irregular polygons (the hull of jittered points) get
+    # this thin: a 4 cm tall sliver topples. Measured with the scripted pusher (NOTES.md, twelfth
+    # session): 0.6 / 1.8 cm wide -> toppled in 100 / 95 % of episodes (success 0.00 / 0.20); the
+    # evaluation set's 2.3 cm eval02_irregular -> 10 % (success 1.00). 0: no limit.
+    min_width_m: float = 0.0
     # The family's own random stream (np.random.default_rng([seed, stream])): fixed per family,
     # so that adding a family never changes another's shapes (earlier runs name them).
     stream: int = 0
@@ -79,6 +87,8 @@ FAMILIES = {
     # The train ranges, stratified: the recommended training family (``train`` is kept as it was,
     # so that earlier runs and checkpoints, whose configuration names it, still mean the same shapes).
     "train-stratified": dataclasses.replace(_TRAIN, stratified=True, stream=2),
+    # train-stratified without slivers that topple: its shapes, the slivers drawn again.
+    "train-stable": dataclasses.replace(_TRAIN, stratified=True, stream=2, min_width_m=0.025),
     "eval": ShapeFamily(kinds=KINDS, box_aspect=(1.0, 3.0), footprint_area_m2=(0.002, 0.006),
                         polygon_sides=(3, 8), polygon_radius_m=(0.028, 0.05), irregular_jitter=0.3,
                         arm_length_m=(0.05, 0.10), arm_width_m=(0.022, 0.04), com_offset_m=0.015,
@@ -164,6 +174,18 @@ def _convex_hull_2d(points: np.ndarray) -> np.ndarray:
     return np.array(lower[:-1] + upper[:-1])
 
 
+def min_width(xy: np.ndarray) -> float:
+    """Smallest width (m) of the convex hull of points ``xy``: the least distance between two
+    parallel lines enclosing them (attained with one line along a hull edge)."""
+    hull = _convex_hull_2d(np.asarray(xy, float))
+    if len(hull) < 3:
+        return 0.0
+    edges = np.roll(hull, -1, axis=0) - hull
+    normals = np.stack([-edges[:, 1], edges[:, 0]], axis=1) / np.linalg.norm(edges, axis=1, keepdims=True)
+    spans = np.einsum("ekd,ed->ek", hull[None, :, :] - hull[:, None, :], normals)
+    return float(np.min(np.abs(spans).max(axis=1)))
+
+
 def _slice(r: tuple[float, float], j: int, n: int) -> tuple[float, float]:
     """The j-th of n equal slices of the range r."""
     if n == 1:
@@ -188,7 +210,8 @@ def make_shape(kind: str, rng: np.random.Generator, fam: ShapeFamily, name: str,
         inertial, off = _inertial(rng, fam, NOMINAL_MASS_KG, max(hx, hy))
         return Shape(name, kind, _body(name, inertial, _box_geom(name, hx, hy)),
                      {"size_m": [2 * hx, 2 * hy], "com_offset_m": off,
-                      "com_in_material": _com_in_material(off, [_rect(hx, hy)])})
+                      "com_in_material": _com_in_material(off, [_rect(hx, hy)]),
+                      "min_width_m": min_width(_rect(hx, hy))})
     if kind in ("polygon", "irregular"):
         n = int(rng.integers(fam.polygon_sides[0], fam.polygon_sides[1] + 1))
         radius = u(main(fam.polygon_radius_m))
@@ -207,7 +230,7 @@ def make_shape(kind: str, rng: np.random.Generator, fam: ShapeFamily, name: str,
         inertial, off = _inertial(rng, fam, NOMINAL_MASS_KG, radius)
         return Shape(name, kind, _body(name, inertial, geom, asset),
                      {"vertices": len(xy), "radius_m": radius, "com_offset_m": off,
-                      "com_in_material": _com_in_material(off, [xy])})
+                      "com_in_material": _com_in_material(off, [xy]), "min_width_m": min_width(xy)})
     if kind in ("L", "T"):
         length, width = u(main(fam.arm_length_m)), u(rev(fam.arm_width_m))
         hw, hl = width / 2, length / 2
@@ -219,17 +242,35 @@ def make_shape(kind: str, rng: np.random.Generator, fam: ShapeFamily, name: str,
         inertial, off = _inertial(rng, fam, NOMINAL_MASS_KG, hl)
         return Shape(name, kind, _body(name, inertial, geoms),
                      {"arm_m": length, "width_m": width, "com_offset_m": off,
-                      "com_in_material": _com_in_material(off, [_rect(*b) for b in boxes])})
+                      "com_in_material": _com_in_material(off, [_rect(*b) for b in boxes]),
+                      "min_width_m": min_width(np.concatenate([_rect(*b) for b in boxes]))})
     raise ShapeFamilyError(f"unknown shape kind {kind!r}; choose one of {', '.join(KINDS)}")
 
 
+MAX_REDRAWS = 100  # draws of one shape before a family's min_width_m is declared unreachable
+
+
 def generate(family_name: str, count: int, seed: int) -> list[Shape]:
-    """``count`` shapes of a family, cycling through its kinds; the same seed gives the same set."""
+    """``count`` shapes of a family, cycling through its kinds; the same seed gives the same set.
+    A shape narrower than ``min_width_m`` is drawn again from its own stream
+    (``[seed, stream, index, attempt]``), so the other shapes do not move."""
     fam = family(family_name)
     rng = np.random.default_rng([seed, fam.stream])
     kinds = [fam.kinds[i % len(fam.kinds)] for i in range(count)]
     strata = [(kinds[:i].count(k), kinds.count(k)) if fam.stratified else (0, 1) for i, k in enumerate(kinds)]
-    return [make_shape(k, rng, fam, f"{family_name}{i:02d}_{k}", strata[i]) for i, k in enumerate(kinds)]
+    out = []
+    for i, k in enumerate(kinds):
+        name = f"{family_name}{i:02d}_{k}"
+        shape = make_shape(k, rng, fam, name, strata[i])
+        attempt = 0
+        while shape.params["min_width_m"] < fam.min_width_m:
+            attempt += 1
+            if attempt > MAX_REDRAWS:
+                raise ShapeFamilyError(f"{name}: no draw of {MAX_REDRAWS} is at least {fam.min_width_m * 100:.1f} cm "
+                                       "wide; lower the family's min_width_m")
+            shape = make_shape(k, np.random.default_rng([seed, fam.stream, i, attempt]), fam, name, strata[i])
+        out.append(shape)
+    return out
 
 
 def write(shapes: list[Shape], out: pathlib.Path) -> list[pathlib.Path]:

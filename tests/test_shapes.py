@@ -135,4 +135,32 @@ def test_writing_a_family_again_leaves_unchanged_files_alone(tmp_path):
 def test_unknown_family_is_a_one_line_error(capsys, tmp_path):
     assert shapes.main(["--family", "blobs", "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "unknown object family 'blobs'" in err[0] and "train, train-stratified, eval" in err[0]
+    assert len(err) == 1 and "unknown object family 'blobs'" in err[0] and "train, train-stratified, train-stable, eval" in err[0]
+
+
+def test_min_width_is_the_hulls_smallest_width():
+    assert shapes.min_width(shapes._rect(0.03, 0.01)) == pytest.approx(0.02)
+    tri = np.array([[0.0, 0.0], [0.04, 0.0], [0.0, 0.03]])  # right triangle: width = its height on the hypotenuse
+    assert shapes.min_width(tri) == pytest.approx(0.04 * 0.03 / 0.05)
+    rot = np.array([[np.cos(0.7), -np.sin(0.7)], [np.sin(0.7), np.cos(0.7)]])
+    assert shapes.min_width(shapes._rect(0.03, 0.01) @ rot.T) == pytest.approx(0.02)  # any orientation
+
+
+def test_train_stable_draws_again_only_the_slivers_of_train_stratified():
+    # Family seed 4, 20 shapes: two irregulars 1.8 and 0.6 cm wide (they topple: NOTES.md).
+    a, b = shapes.generate("train-stratified", 20, 4), shapes.generate("train-stable", 20, 4)
+    limit = shapes.FAMILIES["train-stable"].min_width_m
+    redrawn = [x.name for x, y in zip(a, b)
+               if x.xml.replace("train-stratified", "F") != y.xml.replace("train-stable", "F")]
+    assert redrawn == [x.name for x in a if x.params["min_width_m"] < limit]
+    assert redrawn == ["train-stratified07_irregular", "train-stratified12_irregular"]
+    assert min(y.params["min_width_m"] for y in b) >= limit
+    assert [y.kind for y in b] == [x.kind for x in a]
+
+
+def test_an_unreachable_min_width_is_a_one_line_error(monkeypatch):
+    fam = dataclasses.replace(shapes.FAMILIES["train-stable"], min_width_m=1.0)  # 1 m: never
+    monkeypatch.setitem(shapes.FAMILIES, "too-wide", fam)
+    with pytest.raises(shapes.ShapeFamilyError, match="no draw of 100 is at least 100.0 cm wide") as exc:
+        shapes.generate("too-wide", 1, 0)
+    assert "\n" not in str(exc.value)
