@@ -15,9 +15,11 @@ Kinds (every object 4 cm tall, standing on the table, body origin at the footpri
 
 Families (``FAMILIES``): ``train`` draws from moderate ranges; ``train-stratified`` from the same
 ranges, each kind's sizes spread over them (``ShapeFamily.stratified``); ``train-stable`` is
-``train-stratified`` with every shape narrower than ``min_width_m`` (an irregular sliver that
-topples when pushed) drawn again (the recommended one); ``eval`` from wider ones (longer, thinner, more sides, larger CoM offsets) with another seed, so an
-evaluation set is never a training draw. Round objects are many-sided meshes: MJX has no
+``train-stratified`` with every shape that topples (its CoM within ``min_com_margin_m`` of its
+footprint's edge: irregular slivers) drawn again, the recommended one; ``eval`` from wider ones
+(longer, thinner, more sides, larger CoM offsets) with another seed, so an evaluation set is never
+a training draw. ``shapes.json`` also records each footprint's smallest width (``min_width_m``)
+and tipping margin (``com_margin_m``). Round objects are many-sided meshes: MJX has no
 cylinder-box collision.
 
   python -m pushjax.shapes --family eval --count 12 --seed 1 --out runs/shapes_eval
@@ -67,15 +69,18 @@ class ShapeFamily:
     # seeds; in family seed 0 it lies 0.2 mm inside the inner corner). An unstratified draw of
     # seed 0 had two squat L's, and its policy failed every L with such a notch (NOTES.md).
     stratified: bool = False
-    # Narrowest footprint allowed (m; the convex hull's smallest width, ``shapes.json``'s
-    # ``min_width_m``): a narrower draw is drawn again from its own stream, so the family's other
-    # shapes stay as without the limit. Only irregular polygons (the hull of jittered points) get
-    # this thin: a 4 cm tall sliver topples. Measured with the scripted pusher (NOTES.md, twelfth
-    # session): 0.6 / 1.8 cm wide -> toppled in 100 / 95 % of episodes (success 0.00 / 0.20); the
-    # evaluation set's 2.3 cm eval02_irregular -> 10 % (success 1.00). 0: no limit.
-    min_width_m: float = 0.0
-    # The family's own random stream (np.random.default_rng([seed, stream])): fixed per family,
-    # so that adding a family never changes another's shapes (earlier runs name them).
+    # Least tipping margin allowed (m; ``shapes.json``'s ``com_margin_m``: the distance from the
+    # CoM to the nearest edge of the footprint's convex hull, the support polygon; negative when
+    # the CoM lies outside it and the object falls over untouched). A draw below it is drawn again
+    # from its own stream, so the family's other shapes stay as without the limit. Only irregular
+    # polygons (the hull of points at random angles: slivers) come this close. Measured with the
+    # scripted pusher (NOTES.md, twelfth session): margins -3.9 / 0.7 mm (0.6 / 1.8 cm wide) ->
+    # toppled in 100 / 95 % of episodes (success 0.00 / 0.20); eval02_irregular, 4.6 mm -> 10 %
+    # (success 1.00). 0: no limit.
+    min_com_margin_m: float = 0.0
+    # The family's random stream (np.random.default_rng([seed, stream])): fixed per family, so
+    # that adding a family never changes another's shapes (earlier runs name them). train-stable
+    # shares train-stratified's on purpose: the same shapes, less the ones that topple.
     stream: int = 0
 
 
@@ -84,11 +89,12 @@ _TRAIN = ShapeFamily(kinds=KINDS, box_aspect=(1.0, 2.0), footprint_area_m2=(0.00
                      arm_length_m=(0.05, 0.08), arm_width_m=(0.025, 0.035), com_offset_m=0.01, stream=1)
 FAMILIES = {
     "train": _TRAIN,
-    # The train ranges, stratified: the recommended training family (``train`` is kept as it was,
-    # so that earlier runs and checkpoints, whose configuration names it, still mean the same shapes).
+    # The train ranges, stratified (``train`` is kept as it was, so that earlier runs and
+    # checkpoints, whose configuration names it, still mean the same shapes).
     "train-stratified": dataclasses.replace(_TRAIN, stratified=True, stream=2),
-    # train-stratified without slivers that topple: its shapes, the slivers drawn again.
-    "train-stable": dataclasses.replace(_TRAIN, stratified=True, stream=2, min_width_m=0.025),
+    # train-stratified without the shapes that topple (tipping margin < 5 mm drawn again): the
+    # recommended training family.
+    "train-stable": dataclasses.replace(_TRAIN, stratified=True, stream=2, min_com_margin_m=0.005),
     "eval": ShapeFamily(kinds=KINDS, box_aspect=(1.0, 3.0), footprint_area_m2=(0.002, 0.006),
                         polygon_sides=(3, 8), polygon_radius_m=(0.028, 0.05), irregular_jitter=0.3,
                         arm_length_m=(0.05, 0.10), arm_width_m=(0.022, 0.04), com_offset_m=0.015,
@@ -186,6 +192,24 @@ def min_width(xy: np.ndarray) -> float:
     return float(np.min(np.abs(spans).max(axis=1)))
 
 
+def com_margin(xy: np.ndarray, com_xy) -> float:
+    """Tipping margin (m): the distance from ``com_xy`` to the nearest edge of the convex hull of
+    the footprint points ``xy``, positive inside, negative outside (the object falls over)."""
+    hull = _convex_hull_2d(np.asarray(xy, float))
+    if len(hull) < 3:
+        return -math.inf
+    edges = np.roll(hull, -1, axis=0) - hull
+    inward = np.stack([-edges[:, 1], edges[:, 0]], axis=1) / np.linalg.norm(edges, axis=1, keepdims=True)
+    return float(np.min(np.einsum("ed,ed->e", np.asarray(com_xy, float)[None, :] - hull, inward)))
+
+
+def _footprint_params(pieces: list[np.ndarray], off) -> dict:
+    """shapes.json's footprint entries: CoM in the material, smallest width, tipping margin."""
+    allpts = np.concatenate(pieces)
+    return {"com_in_material": _com_in_material(off, pieces), "min_width_m": min_width(allpts),
+            "com_margin_m": com_margin(allpts, off)}
+
+
 def _slice(r: tuple[float, float], j: int, n: int) -> tuple[float, float]:
     """The j-th of n equal slices of the range r."""
     if n == 1:
@@ -209,9 +233,7 @@ def make_shape(kind: str, rng: np.random.Generator, fam: ShapeFamily, name: str,
         hx, hy = aspect * short / 2, short / 2
         inertial, off = _inertial(rng, fam, NOMINAL_MASS_KG, max(hx, hy))
         return Shape(name, kind, _body(name, inertial, _box_geom(name, hx, hy)),
-                     {"size_m": [2 * hx, 2 * hy], "com_offset_m": off,
-                      "com_in_material": _com_in_material(off, [_rect(hx, hy)]),
-                      "min_width_m": min_width(_rect(hx, hy))})
+                     {"size_m": [2 * hx, 2 * hy], "com_offset_m": off, **_footprint_params([_rect(hx, hy)], off)})
     if kind in ("polygon", "irregular"):
         n = int(rng.integers(fam.polygon_sides[0], fam.polygon_sides[1] + 1))
         radius = u(main(fam.polygon_radius_m))
@@ -229,8 +251,7 @@ def make_shape(kind: str, rng: np.random.Generator, fam: ShapeFamily, name: str,
         asset, geom = _prism_mesh(name, xy)
         inertial, off = _inertial(rng, fam, NOMINAL_MASS_KG, radius)
         return Shape(name, kind, _body(name, inertial, geom, asset),
-                     {"vertices": len(xy), "radius_m": radius, "com_offset_m": off,
-                      "com_in_material": _com_in_material(off, [xy]), "min_width_m": min_width(xy)})
+                     {"vertices": len(xy), "radius_m": radius, "com_offset_m": off, **_footprint_params([xy], off)})
     if kind in ("L", "T"):
         length, width = u(main(fam.arm_length_m)), u(rev(fam.arm_width_m))
         hw, hl = width / 2, length / 2
@@ -242,18 +263,17 @@ def make_shape(kind: str, rng: np.random.Generator, fam: ShapeFamily, name: str,
         inertial, off = _inertial(rng, fam, NOMINAL_MASS_KG, hl)
         return Shape(name, kind, _body(name, inertial, geoms),
                      {"arm_m": length, "width_m": width, "com_offset_m": off,
-                      "com_in_material": _com_in_material(off, [_rect(*b) for b in boxes]),
-                      "min_width_m": min_width(np.concatenate([_rect(*b) for b in boxes]))})
+                      **_footprint_params([_rect(*b) for b in boxes], off)})
     raise ShapeFamilyError(f"unknown shape kind {kind!r}; choose one of {', '.join(KINDS)}")
 
 
-MAX_REDRAWS = 100  # draws of one shape before a family's min_width_m is declared unreachable
+MAX_REDRAWS = 100  # redraws of one shape before a family's min_com_margin_m is declared unreachable
 
 
 def generate(family_name: str, count: int, seed: int) -> list[Shape]:
     """``count`` shapes of a family, cycling through its kinds; the same seed gives the same set.
-    A shape narrower than ``min_width_m`` is drawn again from its own stream
-    (``[seed, stream, index, attempt]``), so the other shapes do not move."""
+    A shape whose tipping margin is below ``min_com_margin_m`` is drawn again from its own
+    stream (``[seed, stream, index, attempt]``), so the other shapes do not move."""
     fam = family(family_name)
     rng = np.random.default_rng([seed, fam.stream])
     kinds = [fam.kinds[i % len(fam.kinds)] for i in range(count)]
@@ -263,11 +283,12 @@ def generate(family_name: str, count: int, seed: int) -> list[Shape]:
         name = f"{family_name}{i:02d}_{k}"
         shape = make_shape(k, rng, fam, name, strata[i])
         attempt = 0
-        while shape.params["min_width_m"] < fam.min_width_m:
+        while fam.min_com_margin_m > 0 and shape.params["com_margin_m"] < fam.min_com_margin_m:
             attempt += 1
             if attempt > MAX_REDRAWS:
-                raise ShapeFamilyError(f"{name}: no draw of {MAX_REDRAWS} is at least {fam.min_width_m * 100:.1f} cm "
-                                       "wide; lower the family's min_width_m")
+                raise ShapeFamilyError(f"{name}: none of {MAX_REDRAWS + 1} draws has its CoM at least "
+                                       f"{fam.min_com_margin_m * 1000:.1f} mm inside its footprint; lower the "
+                                       "family's min_com_margin_m")
             shape = make_shape(k, np.random.default_rng([seed, fam.stream, i, attempt]), fam, name, strata[i])
         out.append(shape)
     return out

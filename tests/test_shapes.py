@@ -110,6 +110,23 @@ def test_the_unstratified_train_family_still_draws_the_shapes_earlier_runs_train
     assert digest(30) == "ce444affea80911613a73b794d9291bf9e867186e27f559532cceca6d929a98c"
 
 
+def test_train_stratified_still_draws_the_shapes_earlier_runs_trained_on():
+    # runs/cpu-famstrat-* and the fine-tune of the twelfth session (NOTES.md) trained on these;
+    # digests of the object files before min_com_margin_m existed (commit 93aebb7).
+    import hashlib
+    def digest(n, seed):
+        return hashlib.sha256("".join(s.xml for s in shapes.generate("train-stratified", n, seed)).encode()).hexdigest()
+    assert digest(10, 0) == "7e849bda7835a12c88b911de3d52fd0d5606e3237a9a716c69923539a9ea0315"
+    assert digest(20, 4) == "c43034cdec18e49e68116553c2ea698748d655595ff2a05193e6d2f646b36141"
+
+
+def test_the_shipped_evaluation_set_is_the_eval_familys_draw():
+    import pathlib
+    root = pathlib.Path(__file__).parents[1] / "mjcf/objects/eval_set"
+    for s in shapes.generate("eval", 10, 1):
+        assert (root / f"{s.name}.xml").read_text() == s.xml, s.name
+
+
 def test_fewer_shapes_than_kinds_or_uneven_strata_still_draw_within_the_ranges():
     fam = shapes.FAMILIES["train-stratified"]
     for count in (1, 3, 12):
@@ -146,21 +163,47 @@ def test_min_width_is_the_hulls_smallest_width():
     assert shapes.min_width(shapes._rect(0.03, 0.01) @ rot.T) == pytest.approx(0.02)  # any orientation
 
 
-def test_train_stable_draws_again_only_the_slivers_of_train_stratified():
-    # Family seed 4, 20 shapes: two irregulars 1.8 and 0.6 cm wide (they topple: NOTES.md).
+def test_com_margin_is_the_distance_to_the_nearest_edge_inside_and_negative_outside():
+    box = shapes._rect(0.03, 0.01)
+    assert shapes.com_margin(box, (0.0, 0.0)) == pytest.approx(0.01)
+    assert shapes.com_margin(box, (0.025, 0.0)) == pytest.approx(0.005)
+    assert shapes.com_margin(box, (0.0, 0.012)) == pytest.approx(-0.002)
+    assert shapes.com_margin(box[::-1], (0.0, 0.0)) == pytest.approx(0.01)  # either orientation
+
+
+def test_train_stable_draws_again_only_the_shapes_that_topple():
+    # Family seed 4, 20 shapes: two irregular slivers, 1.8 and 0.6 cm wide, CoM 0.7 mm inside and
+    # 3.9 mm outside their footprints (they topple: NOTES.md).
     a, b = shapes.generate("train-stratified", 20, 4), shapes.generate("train-stable", 20, 4)
-    limit = shapes.FAMILIES["train-stable"].min_width_m
+    limit = shapes.FAMILIES["train-stable"].min_com_margin_m
     redrawn = [x.name for x, y in zip(a, b)
                if x.xml.replace("train-stratified", "F") != y.xml.replace("train-stable", "F")]
-    assert redrawn == [x.name for x in a if x.params["min_width_m"] < limit]
+    assert redrawn == [x.name for x in a if x.params["com_margin_m"] < limit]
     assert redrawn == ["train-stratified07_irregular", "train-stratified12_irregular"]
-    assert min(y.params["min_width_m"] for y in b) >= limit
     assert [y.kind for y in b] == [x.kind for x in a]
+    for seed, count in ((4, 20), (21, 20), (2, 30), (29, 10)):  # draws that held shapes falling untouched
+        assert min(y.params["com_margin_m"] for y in shapes.generate("train-stable", count, seed)) >= limit
 
 
-def test_an_unreachable_min_width_is_a_one_line_error(monkeypatch):
-    fam = dataclasses.replace(shapes.FAMILIES["train-stable"], min_width_m=1.0)  # 1 m: never
+def test_train_stable_shapes_rest_on_the_table(tmp_path):
+    # train-stable27_irregular of seed 2 (30 shapes) fell over untouched before the margin limit.
+    drawn = shapes.generate("train-stable", 30, 2)
+    s = drawn[27]
+    assert s.kind == "irregular" and shapes.generate("train-stratified", 30, 2)[27].params["com_margin_m"] < 0
+    (path,) = shapes.write([s], tmp_path)
+    sc = build_scene(str(path))
+    m, d = sc.model, mujoco.MjData(sc.model)
+    b = sc.ids.object_body
+    mujoco.mj_forward(m, d)
+    z0 = d.xipos[b, 2]
+    for _ in range(400):  # 2 s untouched
+        mujoco.mj_step(m, d)
+    assert abs(d.xipos[b, 2] - z0) < 2e-3 and d.xmat[b, 8] > 0.99
+
+
+def test_an_unreachable_margin_is_a_one_line_error(monkeypatch):
+    fam = dataclasses.replace(shapes.FAMILIES["train-stable"], min_com_margin_m=1.0)  # 1 m: never
     monkeypatch.setitem(shapes.FAMILIES, "too-wide", fam)
-    with pytest.raises(shapes.ShapeFamilyError, match="no draw of 100 is at least 100.0 cm wide") as exc:
+    with pytest.raises(shapes.ShapeFamilyError, match="none of 101 draws has its CoM at least 1000.0 mm") as exc:
         shapes.generate("too-wide", 1, 0)
     assert "\n" not in str(exc.value)
