@@ -23,16 +23,22 @@ def test_same_seed_same_set_other_family_other_set():
     assert {s.kind for s in shapes.generate("train", 10, seed=0)} == set(shapes.KINDS)
 
 
+def settle(path, steps):
+    """(model, data, object body id) after ``steps`` untouched physics steps of the object's scene."""
+    sc = build_scene(str(path))
+    m, d = sc.model, mujoco.MjData(sc.model)
+    b = sc.ids.object_body
+    mujoco.mj_forward(m, d)
+    z0 = d.xipos[b, 2]
+    for _ in range(steps):
+        mujoco.mj_step(m, d)
+    return m, d, b, z0
+
+
 def test_every_shape_loads_and_rests_on_the_table(eval_shapes):
     _, paths = eval_shapes
     for path in paths:
-        sc = build_scene(str(path))
-        m, d = sc.model, mujoco.MjData(sc.model)
-        b = sc.ids.object_body
-        mujoco.mj_forward(m, d)
-        z0 = d.xipos[b, 2]
-        for _ in range(200):  # 1 s untouched
-            mujoco.mj_step(m, d)
+        m, d, b, z0 = settle(path, 200)  # 1 s untouched
         assert abs(d.xipos[b, 2] - z0) < 2e-3, path.name
         assert np.linalg.norm(d.xipos[b, :2] - [0.5, 0.15] - m.body_ipos[b, :2]) < 5e-3, path.name
 
@@ -191,13 +197,7 @@ def test_train_stable_shapes_rest_on_the_table(tmp_path):
     s = drawn[27]
     assert s.kind == "irregular" and shapes.generate("train-stratified", 30, 2)[27].params["com_margin_m"] < 0
     (path,) = shapes.write([s], tmp_path)
-    sc = build_scene(str(path))
-    m, d = sc.model, mujoco.MjData(sc.model)
-    b = sc.ids.object_body
-    mujoco.mj_forward(m, d)
-    z0 = d.xipos[b, 2]
-    for _ in range(400):  # 2 s untouched
-        mujoco.mj_step(m, d)
+    _, d, b, z0 = settle(path, 400)  # 2 s untouched
     assert abs(d.xipos[b, 2] - z0) < 2e-3 and d.xmat[b, 8] > 0.99
 
 
