@@ -30,7 +30,6 @@ LEARNER = "learner"   # check(): actor, critics and normalizer carry over
 POLICY = "policy"     # check(): actor and normalizer only
 
 
-
 def _option(term: str) -> str:
     """The train.py option that adds an observation term (``pushjax.task.observation_names``)."""
     if term in ("tx", "ty"):
