@@ -158,7 +158,8 @@ def test_writing_a_family_again_leaves_unchanged_files_alone(tmp_path):
 def test_unknown_family_is_a_one_line_error(capsys, tmp_path):
     assert shapes.main(["--family", "blobs", "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "unknown object family 'blobs'" in err[0] and "train, train-stratified, train-stable, eval" in err[0]
+    assert len(err) == 1 and "unknown object family 'blobs'" in err[0]
+    assert "train, train-stratified, train-stable, eval" in err[0]
 
 
 def test_min_width_is_the_hulls_smallest_width():

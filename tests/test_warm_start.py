@@ -30,7 +30,8 @@ def source(tmp_path):
     """A checkpoint of a toy learner whose networks differ from a fresh one's (other key, a
     moved log-alpha and normalizer); (directory with learner state, policy-only directory, state)."""
     s = toy(CFG).init(jax.random.PRNGKey(7))
-    s = s.replace(log_alpha=s.log_alpha + 1.0, normalizer=s.normalizer.replace(mean=jax.tree.map(lambda m: m + 1.0, s.normalizer.mean)))
+    moved_mean = jax.tree.map(lambda m: m + 1.0, s.normalizer.mean)
+    s = s.replace(log_alpha=s.log_alpha + 1.0, normalizer=s.normalizer.replace(mean=moved_mean))
     s = jax.device_get(s)
     with_learner = ckpt.save(tmp_path / "last", CFG, lrn.policy_params(s), env_steps=1000, epoch=3,
                              learner_state=s)
