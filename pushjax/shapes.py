@@ -26,11 +26,11 @@ cylinder-box collision.
 """
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import pathlib
 import sys
-import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -180,26 +180,31 @@ def _convex_hull_2d(points: np.ndarray) -> np.ndarray:
     return np.array(lower[:-1] + upper[:-1])
 
 
+def _hull_edges(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(corners, unit inward normals of the edges leaving them) of the convex hull of ``xy``;
+    empty when the points span no area."""
+    hull = _convex_hull_2d(np.asarray(xy, float))
+    if len(hull) < 3:
+        return np.zeros((0, 2)), np.zeros((0, 2))
+    edges = np.roll(hull, -1, axis=0) - hull  # counter-clockwise: the inside is on the left
+    return hull, np.stack([-edges[:, 1], edges[:, 0]], axis=1) / np.linalg.norm(edges, axis=1, keepdims=True)
+
+
 def min_width(xy: np.ndarray) -> float:
     """Smallest width (m) of the convex hull of points ``xy``: the least distance between two
     parallel lines enclosing them (attained with one line along a hull edge)."""
-    hull = _convex_hull_2d(np.asarray(xy, float))
-    if len(hull) < 3:
+    hull, inward = _hull_edges(xy)
+    if not len(hull):
         return 0.0
-    edges = np.roll(hull, -1, axis=0) - hull
-    normals = np.stack([-edges[:, 1], edges[:, 0]], axis=1) / np.linalg.norm(edges, axis=1, keepdims=True)
-    spans = np.einsum("ekd,ed->ek", hull[None, :, :] - hull[:, None, :], normals)
-    return float(np.min(np.abs(spans).max(axis=1)))
+    return float(np.min(np.einsum("ekd,ed->ek", hull[None, :, :] - hull[:, None, :], inward).max(axis=1)))
 
 
 def com_margin(xy: np.ndarray, com_xy) -> float:
     """Tipping margin (m): the distance from ``com_xy`` to the nearest edge of the convex hull of
     the footprint points ``xy``, positive inside, negative outside (the object falls over)."""
-    hull = _convex_hull_2d(np.asarray(xy, float))
-    if len(hull) < 3:
+    hull, inward = _hull_edges(xy)
+    if not len(hull):
         return -math.inf
-    edges = np.roll(hull, -1, axis=0) - hull
-    inward = np.stack([-edges[:, 1], edges[:, 0]], axis=1) / np.linalg.norm(edges, axis=1, keepdims=True)
     return float(np.min(np.einsum("ed,ed->e", np.asarray(com_xy, float)[None, :] - hull, inward)))
 
 
