@@ -14,6 +14,7 @@ Used by ``train.py`` (pushjax.training.cli), ``eval.py`` (pushjax.evaluation.cli
 from __future__ import annotations
 
 import argparse
+import math
 import pathlib
 import sys
 
@@ -59,9 +60,78 @@ def add_object(group, *, what: str, default: str = "block") -> None:
                             f"(default {default})")
 
 
+SEED_MAX = 2**32 - 1  # numpy's and JAX's seeds are unsigned 32-bit words
+
+
+def seed_int(text: str) -> int:
+    """argparse type of a seed: a whole number in [0, SEED_MAX] (numpy refuses negatives, JAX
+    overflows past 32 bits; both with a traceback)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, not {text!r}") from None
+    if not 0 <= value <= SEED_MAX:
+        raise argparse.ArgumentTypeError(f"must be in [0, {SEED_MAX}], got {value}")
+    return value
+
+
+def _whole(text: str) -> int:
+    """A whole number from ``text`` ("64", "1e3"; not "0.5", "inf" or "abc")."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, not {text!r}") from None
+    if not (math.isfinite(value) and value.is_integer()):
+        raise argparse.ArgumentTypeError(f"expected a whole number, not {text!r}")
+    return int(value)
+
+
+def positive_int(text: str) -> int:
+    """argparse type of a whole number >= 1."""
+    value = _whole(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
+    return value
+
+
+def nonneg_int(text: str) -> int:
+    """argparse type of a whole number >= 0."""
+    value = _whole(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
+    return value
+
+
+def positive_float(text: str) -> float:
+    """argparse type of a finite number > 0 (a size, a time-out)."""
+    value = finite_nonneg_float(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
+    return value
+
+
+def unit_fraction(text: str) -> float:
+    """argparse type of a fraction in (0, 1] (a scale of a limit)."""
+    value = positive_float(text)
+    if value > 1:
+        raise argparse.ArgumentTypeError(f"must be in (0, 1], got {text}")
+    return value
+
+
+def finite_nonneg_float(text: str) -> float:
+    """argparse type of a finite number >= 0 (a noise std, a tolerance)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, not {text!r}") from None
+    if not (math.isfinite(value) and value >= 0):
+        raise argparse.ArgumentTypeError(f"must be a finite number >= 0, got {text}")
+    return value
+
+
 def add_seed(group, *, what: str, default: int = 0) -> None:
     """``--seed N``; ``what`` says what it draws in this command."""
-    group.add_argument("--seed", type=int, default=default, help=f"random seed: {what} (default {default})")
+    group.add_argument("--seed", type=seed_int, default=default, help=f"random seed: {what} (default {default})")
 
 
 def add_out(group, *, what: str, default=None, required: bool = False) -> None:

@@ -4,6 +4,7 @@ kinematics, and calibration files from another camera.
 
 Loop tests drive SimFranka (C MuJoCo, ground truth or small fake pose sources) with tiny
 scripted policies; CLI tests monkeypatch the session so each failure is staged in a few ticks."""
+import contextlib
 import json
 import math
 
@@ -490,3 +491,63 @@ def test_run_refuses_to_overwrite_a_previous_run(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert rc == deploy.EXIT_ERROR and "--overwrite" in err and len(err.splitlines()) == 1
     assert (out / "summary.json").read_text() == '{"cause": "earlier run"}'
+
+
+# --- bad --out and option values: one line, before anything is opened or written ------------------
+
+def _refused(capsys, argv, monkeypatch, expect: str):
+    """``argv`` fails with one line holding ``expect`` (argparse errors exit, the CLI's return 2),
+    and no simulated robot was made."""
+    opened = []
+    monkeypatch.setattr(deploy_cli, "make_sim_setup", lambda *a, **k: opened.append(1))
+    with pytest.raises(SystemExit) if expect.startswith("argument") else contextlib.nullcontext():
+        assert deploy_cli.main(argv) == deploy.EXIT_ERROR
+    err = capsys.readouterr().err.strip()
+    assert expect in err and len(err.splitlines()) == 1, err
+    assert not opened
+
+
+def test_cli_run_out_is_a_file(tmp_path, capsys, monkeypatch):
+    f = tmp_path / "afile"
+    f.write_text("keep me")
+    _refused(capsys, ["run", "--perception", "truth", "--fast", "--out", str(f)], monkeypatch, "is a file")
+    assert f.read_text() == "keep me"
+
+
+def test_cli_calibrate_out_is_a_directory(tmp_path, capsys, monkeypatch):
+    _refused(capsys, ["calibrate", "--out", str(tmp_path)], monkeypatch, "is a directory")
+
+
+def test_cli_calibrate_keeps_an_existing_calibration(tmp_path, capsys, monkeypatch):
+    f = tmp_path / "calib.json"
+    f.write_text("{}")
+    _refused(capsys, ["calibrate", "--out", str(f)], monkeypatch, "pass --overwrite")
+    assert f.read_text() == "{}"
+
+
+def test_cli_bad_object_file_fails_before_the_log(tmp_path, capsys, monkeypatch):
+    bad = tmp_path / "bad.xml"
+    bad.write_text("<mujoco><worldbody><body name='object'><geom type='cylinder' size='.03 .02'/></body>"
+                   "</worldbody></mujoco>")
+    out = tmp_path / "o"
+    opened = []
+    monkeypatch.setattr(deploy_cli, "make_sim_setup", lambda *a, **k: opened.append(1))
+    rc = deploy_cli.main(["run", "--perception", "truth", "--fast", "--object", str(bad), "--out", str(out)])
+    err = capsys.readouterr().err.strip()
+    assert rc == deploy.EXIT_ERROR and len(err.splitlines()) == 1 and not opened
+    assert not out.exists()        # no error summary.json that would make the retry need --overwrite
+
+
+@pytest.mark.parametrize("argv, expect", [
+    (["--seed", "-1"], "argument --seed: must be in [0, 4294967295]"),
+    (["--episode", str(2**64)], "argument --episode: must be in [0, 4294967295]"),
+    (["--joint-noise", "nan"], "argument --joint-noise: must be a finite number >= 0"),
+    (["--velocity-scale", "2"], "argument --velocity-scale: must be in (0, 1]"),
+    (["--latency-ticks", "-1"], "argument --latency-ticks: must be >= 0"),
+    (["--max-ticks", "0"], "argument --max-ticks: must be >= 1"),
+    (["--pose-timeout", "0"], "argument --pose-timeout: must be > 0"),
+])
+def test_cli_bad_option_values(tmp_path, capsys, monkeypatch, argv, expect):
+    _refused(capsys, ["run", "--perception", "truth", "--fast", "--out", str(tmp_path / "o"), *argv],
+             monkeypatch, expect)
+    assert not (tmp_path / "o").exists()

@@ -163,3 +163,31 @@ def test_transform_helpers_roundtrip():
     np.testing.assert_allclose(T_from_rvec_tvec(rvec, tvec), T, atol=1e-12)
     assert rotation_angle_deg(rot_z(0.0), rot_z(np.radians(30))) == pytest.approx(30.0)
     assert yaw_from_T(make_T(rot_z(-2.0), (0, 0, 0))) == pytest.approx(-2.0)
+
+
+@pytest.mark.parametrize("k1", [0.0, -0.3])
+def test_planar_estimate_removes_lens_distortion(k1):
+    """The planar estimate intersects camera rays with the tag's plane; with a distorted lens the
+    rays must come from undistorted pixels (a -0.3 k1 put the object 12 mm off before)."""
+    import cv2
+
+    from pushjax.real.pose_source import ObjectTag, TagPoseEstimator
+    from pushjax.real.perception import CameraIntrinsics, tag_object_points
+    intr = CameraIntrinsics(600.0, 600.0, 319.5, 239.5, 640, 480, (k1, 0.0, 0.0, 0.0, 0.0))
+    T_base_cam = np.eye(4)
+    T_base_cam[:3, :3] = np.diag([1.0, -1.0, -1.0])            # looking straight down
+    T_base_cam[:3, 3] = [0.55, 0.05, 0.8]
+    x, y, yaw, h = 0.70, 0.20, 0.30, 0.04                         # tag on top of the object, facing up
+    T_base_tag = np.eye(4)
+    T_base_tag[:3, :3] = [[np.cos(yaw), -np.sin(yaw), 0], [np.sin(yaw), np.cos(yaw), 0], [0, 0, 1]]
+    T_base_tag[:3, 3] = [x, y, h]
+    tag = ObjectTag(3, 0.03, np.eye(4), center_height_m=h)
+    T_cam_tag = np.linalg.inv(T_base_cam) @ T_base_tag
+    pts = tag_object_points(tag.size_m)
+    rvec, _ = cv2.Rodrigues(T_cam_tag[:3, :3])
+    corners, _ = cv2.projectPoints(pts, rvec, T_cam_tag[:3, 3], intr.K, intr.dist_coeffs)
+    est = TagPoseEstimator(T_base_cam, intr, [tag], roi_px=None)
+    est._detect = lambda image, intr_, offset=(0, 0): [(3, T_cam_tag, corners.reshape(4, 2))]
+    pose = est.estimate(np.zeros((480, 640), np.uint8), 0.0)
+    assert np.linalg.norm(pose.xy - [x, y]) < 2e-4
+    assert abs(pose.yaw - yaw) < 2e-3

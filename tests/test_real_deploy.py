@@ -64,6 +64,33 @@ def test_fixed_rate_clock_overrun_skips_to_the_grid():
     assert (time.monotonic() - clock.t0) / period == pytest.approx(round((time.monotonic() - clock.t0) / period), abs=0.3)
 
 
+def test_clock_restart_gives_the_loop_a_fresh_grid():
+    """Start-up ticks (move_to_start's waypoints) and a slow setup before the loop must not
+    push the loop's first deadline seconds away, nor count as its overruns."""
+    t = [100.0]
+    clock = FixedRateClock(0.05, now=lambda: t[0], sleep=lambda s: t.__setitem__(0, t[0] + s))
+    for _ in range(40):                      # waypoints at 20 Hz
+        clock.wait()
+    t[0] += 3.0                              # locating the target, connecting, ...
+    clock.wait()                             # one late tick before the loop
+    clock.restart()
+    assert clock.overruns == 0
+    start = t[0]
+    assert clock.wait() == pytest.approx(0.05)
+    assert t[0] - start == pytest.approx(0.05)
+
+
+def test_virtual_clock_restart_keeps_time_running():
+    clock = FixedRateClock(0.05, realtime=False)
+    for _ in range(10):
+        clock.wait()
+    before = clock.now()
+    clock.restart()
+    assert clock.now() == pytest.approx(before)
+    clock.wait()
+    assert clock.now() == pytest.approx(before + 0.05)
+
+
 def test_virtual_clock_runs_fast():
     clock = FixedRateClock(0.05, realtime=False)
     t = time.monotonic()

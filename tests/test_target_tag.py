@@ -1,16 +1,21 @@
 """The target read from an AprilTag lying on the table (deploy ``--target-tag``): located from the
 rendered camera image within a few millimetres, refused clearly when unseen or misused."""
+import dataclasses
 import json
+import pathlib
 
 import mujoco
 import numpy as np
 import pytest
 
+from pushjax.config import TaskConfig
 from pushjax.real import cli as deploy_cli
 from pushjax.real import sim_scene
 from pushjax.real.perception import PerceptionError
 from pushjax.real.pose_source import SimCamera, locate_target_tag
 from pushjax.real.tags import TARGET_TAG_ID, TARGET_TAG_SIZE_M
+
+FIXED_TARGET_POLICY = str(pathlib.Path(__file__).resolve().parent.parent / "checkpoints" / "contact")
 
 
 def _can_render():
@@ -118,3 +123,31 @@ def test_a_target_tag_id_shared_with_an_object_tag_is_refused_on_the_robot(tmp_p
     err = capsys.readouterr().err.strip()
     errors = [line for line in err.splitlines() if line.startswith("error:")]  # (after a calibration warning)
     assert rc == 2 and len(errors) == 1 and "also an object tag" in errors[0]
+
+
+def test_fixed_target_policy_refuses_another_target(tmp_path, capsys):
+    """checkpoints/contact does not observe the target: --target elsewhere would be ignored by the
+    policy while d2 and success used it."""
+    rc = deploy_cli.main(["run", "--checkpoint", FIXED_TARGET_POLICY, "--target", "0.35", "0.35", "--fast",
+                          "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and "trained for the fixed target (0.500, -0.100) m" in err and len(err.splitlines()) == 1
+    assert not (tmp_path / "o").exists()
+
+
+def test_fixed_target_policy_refuses_the_target_tag(tmp_path, capsys):
+    rc = deploy_cli.main(["run", "--checkpoint", FIXED_TARGET_POLICY, "--perception", "camera", "--target-tag", "6",
+                          "--fast", "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and "--target-tag moves the target" in err and len(err.splitlines()) == 1
+
+
+def test_target_outside_the_training_targets_warns():
+    from pushjax.real.deploy import check_target_for_policy
+    task = dataclasses.replace(TaskConfig(), randomize_target=True)
+    seen = []
+    check_target_for_policy((0.50, -0.08), task, warn=seen.append)
+    assert seen == []
+    check_target_for_policy((0.62, 0.30), task, warn=seen.append)
+    assert len(seen) == 1 and "outside the targets this policy trained on" in seen[0]
+    check_target_for_policy(TaskConfig().target_xy_m, TaskConfig())   # a fixed-target policy's own target

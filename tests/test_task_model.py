@@ -53,8 +53,17 @@ def test_the_robot_cli_picks_osmesa_on_a_headless_machine():
         pytest.skip("needs OSMesa on Linux")
     env = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "PYOPENGL_PLATFORM", "DISPLAY",
                                                               "WAYLAND_DISPLAY")}
-    code = ("import os\nfrom pushjax.real.__main__ import main\ntry:\n    main(['--help'])\n"
+    # a camera run (argument error right after the backend is chosen: nothing renders)
+    code = ("import os\nfrom pushjax.real.__main__ import main\ntry:\n    main(['run', '--seed', '-1'])\n"
             "except SystemExit:\n    pass\nprint('GL=' + str(os.environ.get('MUJOCO_GL')))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, env=env)
     assert out.returncode == 0, out.stderr[-2000:]
     assert out.stdout.strip().splitlines()[-1] == "GL=osmesa"
+
+
+def test_the_robot_cli_renders_only_for_the_simulated_camera():
+    from pushjax.real.__main__ import renders
+    assert renders(["run"]) and renders(["run", "--perception", "camera"]) and renders(["calibrate", "--out", "c.json"])
+    assert not renders(["--help"]) and not renders(["run", "--help"])
+    assert not renders(["run", "--perception", "truth"]) and not renders(["run", "--perception=truth"])
+    assert not renders(["run", "--robot", "franka"]) and not renders(["calibrate", "--robot", "franka"])

@@ -44,16 +44,17 @@ def check_gl_env() -> None:
                          "apt-get install -y libosmesa6 (or unset MUJOCO_GL / use MUJOCO_GL=egl)")
 
 
-def choose_gl_backend() -> str:
+def choose_gl_backend(needed_by: str = "--video") -> str:
     """Set ``MUJOCO_GL=osmesa`` on a display-less Linux unless the user chose a backend.
 
-    Raises VideoError when offscreen rendering cannot work (no OSMesa library)."""
+    Raises VideoError when offscreen rendering cannot work (no OSMesa library); its message
+    names ``needed_by``, what renders."""
     if "MUJOCO_GL" not in os.environ and sys.platform.startswith("linux") and not os.environ.get("DISPLAY") \
             and not os.environ.get("WAYLAND_DISPLAY"):
         if "mujoco" in sys.modules:
             return os.environ.get("MUJOCO_GL", "")  # too late to choose; keep what mujoco took
         if not osmesa_available():
-            raise VideoError("--video on a machine without a display needs OSMesa: apt-get install -y "
+            raise VideoError(f"{needed_by} on a machine without a display needs OSMesa: apt-get install -y "
                              "libosmesa6 (then MUJOCO_GL=osmesa is used), or set MUJOCO_GL=egl with a GPU driver")
         os.environ["MUJOCO_GL"] = "osmesa"
     check_gl_env()

@@ -66,7 +66,8 @@ from typing import Callable
 
 import numpy as np
 
-from pushjax.cli_args import Parser, UsageError, add_checkpoint, add_out, add_seed, resolve_checkpoint
+from pushjax.cli_args import (Parser, UsageError, add_checkpoint, add_out, add_seed, finite_nonneg_float, nonneg_int,
+                              positive_float, positive_int, resolve_checkpoint, seed_int, unit_fraction)
 from pushjax.config import BUILTIN_OBJECTS, TaskConfig
 from pushjax.errors import PushjaxError, first_line
 from pushjax.real.tags import TAG_THICKNESS_M as TARGET_TAG_THICKNESS_M
@@ -74,7 +75,7 @@ from pushjax.real.tags import SIM_TAG_IDS, TARGET_TAG_ID, TARGET_TAG_SIZE_M
 
 from pushjax.real.deploy import (EXIT_ERROR, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, JOINT_LIMIT_MARGIN_RAD, FixedRateClock, RunConfig,
                                  RunConfigError, RunLog, RunResult, SafetyConfig, move_to_start, plot_run,
-                                 run_loop, validate_run_config, validate_target)
+                                 check_target_for_policy, run_loop, validate_run_config, validate_target)
 from pushjax.real.sim_setup import calibrate_sim, make_sim_setup
 
 
@@ -88,6 +89,10 @@ DIST_TOL = 1e-3                                 # distortion coefficients, absol
 
 class CliError(PushjaxError):
     pass
+
+
+def _warn(message: str) -> None:
+    print(f"warning: {message}", file=sys.stderr)
 
 
 def _task_and_policy(checkpoint: str):
@@ -119,43 +124,48 @@ def _parser() -> argparse.ArgumentParser:
                              "object .xml (default block); franka: the object's .xml, required by policies that "
                              "observe its shape (--observe-object-shape)")
         add_seed(sp, what="sim: object pose, physics and sensor noise")
-        sp.add_argument("--latency-ticks", type=int, default=0, help="sim: command latency, control ticks (default 0)")
-        sp.add_argument("--joint-noise", type=float, default=0.0, help="sim: joint reading noise std, rad")
-        sp.add_argument("--velocity-scale", type=float, default=1.0, help="joint velocity cap, fraction of Franka's")
-        sp.add_argument("--camera", default="0", help="franka: cv2.VideoCapture index or URL")
+        sp.add_argument("--latency-ticks", type=nonneg_int, default=0,
+                        help="sim: command latency, control ticks (default 0)")
+        sp.add_argument("--joint-noise", type=finite_nonneg_float, default=0.0,
+                        help="sim: joint reading noise std, rad (default 0)")
+        sp.add_argument("--velocity-scale", type=unit_fraction, default=1.0,
+                        help="joint velocity cap, fraction of Franka's, in (0, 1] (default 1: what the policy was "
+                             "trained with; lower moves less far per tick than the policy asks)")
+        sp.add_argument("--camera", default="0", help="franka: cv2.VideoCapture index or URL (default 0)")
         sp.add_argument("--intrinsics", help="franka: camera intrinsics JSON")
 
     c = sub.add_parser("calibrate", help="hand-eye calibration (eye-to-hand, tag on the hand)")
     robot_args(c)
-    c.add_argument("--poses", type=int, default=12, help="calibration poses of the hand (default 12)")
+    c.add_argument("--poses", type=positive_int, default=12, help="calibration poses of the hand (default 12)")
     add_out(c, what="calibration JSON to write", required=True)
+    c.add_argument("--overwrite", action="store_true", help="replace the calibration already in --out")
 
     r = sub.add_parser("run", help="run a policy")
     robot_args(r)
     add_checkpoint(r, default="scripted", scripted=True)
     r.add_argument("--calibration", help="calibration JSON (from 'calibrate')")
     r.add_argument("--perception", choices=("camera", "truth"), default="camera",
-                   help="sim: object poses from rendered images (camera) or ground truth")
+                   help="sim: object poses from rendered images (camera, the default; needs --calibration) or ground truth")
     r.add_argument("--object-tags", help="franka: JSON list of object tags (see pose_source.load_object_tags)")
     add_out(r, what="output directory (logs, plot; default runs/deploy)", default=pathlib.Path("runs/deploy"))
     r.add_argument("--overwrite", action="store_true", help="replace the run already in --out")
-    r.add_argument("--max-ticks", type=int, default=200, help="stop after this many 20 Hz ticks (default 200 = 10 s)")
+    r.add_argument("--max-ticks", type=positive_int, default=200, help="stop after this many 20 Hz ticks (default 200 = 10 s)")
     r.add_argument("--target", type=float, nargs=2, metavar=("X", "Y"),
                    help="target of the object's centre, m, robot base frame (default: the checkpoint's task "
                         "target); checked against the workspace")
     r.add_argument("--target-tag", type=int, metavar="ID",
                    help="read the target from an AprilTag 36h11 with this id lying flat on the table (its centre); "
                         f"sim: a tag is laid at --target (else the episode's target); e.g. {TARGET_TAG_ID}")
-    r.add_argument("--target-tag-size", type=float, default=TARGET_TAG_SIZE_M, metavar="M",
+    r.add_argument("--target-tag-size", type=positive_float, default=TARGET_TAG_SIZE_M, metavar="M",
                    help=f"black-square edge of the target tag, m (default {TARGET_TAG_SIZE_M})")
-    r.add_argument("--pose-timeout", type=float, default=0.25,
+    r.add_argument("--pose-timeout", type=positive_float, default=0.25,
                    help="stop when no object pose arrived for this long, s (default 0.25)")
-    r.add_argument("--max-lost-frames", type=int, default=3,
+    r.add_argument("--max-lost-frames", type=nonneg_int, default=3,
                    help="stop after this many frames in a row without the object's tag (default 3)")
-    r.add_argument("--joint-limit-margin", type=float, default=JOINT_LIMIT_MARGIN_RAD,
-                   help="rad: stop when a joint comes this close to its limit")
+    r.add_argument("--joint-limit-margin", type=finite_nonneg_float, default=JOINT_LIMIT_MARGIN_RAD,
+                   help=f"rad: stop when a joint comes this close to its limit (default {JOINT_LIMIT_MARGIN_RAD})")
     r.add_argument("--fast", action="store_true", help="sim: run faster than real time")
-    r.add_argument("--episode", type=int, default=0, help="sim: episode draw (randomization key)")
+    r.add_argument("--episode", type=seed_int, default=0, help="sim: episode draw (randomization key)")
     return p
 
 
@@ -236,12 +246,38 @@ def check_calibration_camera(path: str | os.PathLike, intr) -> bool:
 
 # -- calibrate ------------------------------------------------------------------------------
 
+def _check_writable_file(path: pathlib.Path, what: str) -> None:
+    """CliError unless ``path`` can be written as a file (checked before a long job, whose
+    result would otherwise be lost at the end)."""
+    path = pathlib.Path(path)
+    if path.is_dir():
+        raise CliError(f"--out {path} is a directory: give the {what} file's name, e.g. {path / 'calib.json'}")
+    parent = path.parent if str(path.parent) else pathlib.Path(".")
+    if parent.exists() and not parent.is_dir():
+        raise CliError(f"--out {path}: {parent} is not a directory")
+    if parent.is_dir() and not os.access(parent, os.W_OK):
+        raise CliError(f"--out {path}: {parent} is not writable; choose another --out")
+
+
+def _open_log(out: pathlib.Path) -> RunLog:
+    """The run's log directory, or a one-line CliError (a file there, no permission, ...)."""
+    if pathlib.Path(out).exists() and not pathlib.Path(out).is_dir():
+        raise CliError(f"--out {out} is a file, not a directory: choose another --out")
+    try:
+        return RunLog(out)
+    except OSError as exc:
+        raise CliError(f"cannot write the run's logs in {out}: {exc.strerror or exc}; choose another --out") from None
+
+
 def _calibrate(args) -> int:
     from pushjax.real.transforms import rotation_angle_deg
     robot_xml = _robot_xml(args)
     if args.robot == "franka":
         raise CliError("calibrate --robot franka is not implemented: record pairs with "
                        "pushjax.real.handeye.record_pairs and your camera, then calibrate_eye_to_hand")
+    _check_writable_file(args.out, "calibration")
+    if pathlib.Path(args.out).exists() and not args.overwrite:
+        raise CliError(f"{args.out} already holds a calibration; pass --overwrite or another --out")
     setup = make_sim_setup(args.object, latency_ticks=args.latency_ticks, joint_noise_std=args.joint_noise,
                            seed=args.seed, velocity_scale=args.velocity_scale, robot_xml=robot_xml)
     try:
@@ -315,6 +351,8 @@ def _locate_target(camera, calib, args, task: TaskConfig, tag_thickness_m: float
     xy = locate_target_tag(camera, calib.T_base_cam, args.target_tag, args.target_tag_size,
                            tag_thickness_m=tag_thickness_m)
     validate_target(xy, task)
+    if args.checkpoint != "scripted":
+        check_target_for_policy(xy, task, warn=_warn)
     print(f"target from tag {args.target_tag}: ({xy[0]:.3f}, {xy[1]:.3f}) m", file=sys.stderr)
     return float(xy[0]), float(xy[1])
 
@@ -405,6 +443,12 @@ def _check_run_inputs(args) -> _RunInputs:
     task, policy, trained_yaws = _task_and_policy(args.checkpoint)
     if args.target is not None:
         validate_target(args.target, task)
+        if args.checkpoint != "scripted":  # the scripted pusher reads any target
+            check_target_for_policy(args.target, task, warn=_warn)
+    if args.target_tag is not None and args.checkpoint != "scripted" and not task.randomize_target:
+        raise CliError("--target-tag moves the target, but this policy was trained for one fixed target "
+                       f"({task.target_xy_m[0]:.3f}, {task.target_xy_m[1]:.3f}) m and does not observe it: use a "
+                       "policy trained with --randomize-target (e.g. checkpoints/contact_family_finetuned)")
     if args.target_tag is not None:
         if args.robot == "franka" and args.target is not None:
             raise CliError("give --target X Y or --target-tag ID, not both (the tag is the target on the robot)")
@@ -417,6 +461,9 @@ def _check_run_inputs(args) -> _RunInputs:
             raise CliError(f"--target-tag takes a tag id >= 0 and --target-tag-size > 0 m, got "
                            f"{args.target_tag} and {args.target_tag_size}")
     robot_xml = _robot_xml(args)
+    if args.robot == "sim":  # a bad object file fails here, before the log is opened
+        from pushjax.scene import build_scene
+        build_scene(args.object)
     safety = SafetyConfig(workspace_x_m=task.ee_x_range_m, workspace_y_m=task.ee_y_range_m,
                           pose_timeout_s=args.pose_timeout, max_lost_frames=args.max_lost_frames,
                           velocity_scale=args.velocity_scale, joint_limit_margin_rad=args.joint_limit_margin)
@@ -454,7 +501,7 @@ def _run(args) -> int:
     once the log is open (the exception, if any, still propagates to ``main``)."""
     inp = _check_run_inputs(args)
     task, cfg = inp.task, inp.cfg
-    log = RunLog(args.out)
+    log = _open_log(args.out)
     res, error, session = None, None, None
     try:
         if args.robot == "sim":
@@ -464,7 +511,7 @@ def _run(args) -> int:
         if session.target_from_tag or (cfg.target_xy is None and session.target_xy is not None):
             cfg = dataclasses.replace(cfg, target_xy=session.target_xy)
         clock = session.clock
-        clock.t0 = clock.now() if clock.realtime else 0.0
+        clock.restart()
         res = run_loop(session.robot, session.source, session.controller, inp.policy, task, clock, cfg, log)
     except BaseException as exc:
         error = exc

@@ -46,6 +46,14 @@ class FixedRateClock:
     def now(self) -> float:
         return self._now() if self.realtime else self.t0 + self.k * self.period
 
+    def restart(self) -> None:
+        """A new grid from now: tick 0 is now and no overruns (the start-up before the loop, e.g.
+        ``move_to_start``'s waypoints, must not shift the loop's first deadline). The time
+        itself runs on (a virtual clock too), so earlier timestamps stay in the past."""
+        self.t0 = self.now()
+        self.k = 0
+        self.overruns = 0
+
     @property
     def deadline(self) -> float:
         return self.t0 + (self.k + 1) * self.period
@@ -62,11 +70,7 @@ class FixedRateClock:
         else:
             self.overruns += 1
             late = -slack
-            self.k += 1 + int(late // self.period)
-            nxt = self.deadline - self.period
-            rest = nxt - self._now()
-            if rest > 0:
-                self._sleep(rest)
+            self.k += 1 + int(late // self.period)  # the grid point just passed: start at once
         return slack
 
 
@@ -134,6 +138,30 @@ def validate_target(target_xy, task: TaskConfig, success_radius_m: float | None 
             f"target ({t[0]:.3f}, {t[1]:.3f}) m is outside the object workspace x [{x0:.2f}, {x1:.2f}] m, "
             f"y [{y0:.2f}, {y1:.2f}] m (less the {r * 100:.1f} cm success radius): choose a target inside it")
     return t
+
+
+FIXED_TARGET_TOLERANCE_M = 0.001  # a target this close to a fixed-target policy's own is its own
+
+
+def check_target_for_policy(target_xy, task: TaskConfig, warn=None) -> None:
+    """A policy trained with one fixed target (``task.randomize_target`` False) does not observe
+    the target and pushes to ``task.target_xy_m`` whatever the run's target: any other target is
+    a RunConfigError. A goal-conditioned policy takes any target in the workspace, but one
+    outside its training targets (``target_x_range_m`` / ``target_y_range_m``) is extrapolation:
+    ``warn(message)`` is called for it."""
+    t = np.asarray(target_xy, dtype=np.float64).reshape(-1)
+    if not task.randomize_target:
+        fx, fy = task.target_xy_m
+        if np.linalg.norm(t - np.array([fx, fy])) > FIXED_TARGET_TOLERANCE_M:
+            raise RunConfigError(
+                f"this policy was trained for the fixed target ({fx:.3f}, {fy:.3f}) m and does not observe the "
+                f"target, so it would push there, not to ({t[0]:.3f}, {t[1]:.3f}): leave out the target, or use a "
+                "policy trained with --randomize-target (e.g. checkpoints/contact_family_finetuned)")
+        return
+    (x0, x1), (y0, y1) = task.target_x_range_m, task.target_y_range_m
+    if warn is not None and not (x0 <= t[0] <= x1 and y0 <= t[1] <= y1):
+        warn(f"target ({t[0]:.3f}, {t[1]:.3f}) m is outside the targets this policy trained on (x [{x0:.2f}, "
+             f"{x1:.2f}] m, y [{y0:.2f}, {y1:.2f}] m): untested, expect a lower success rate")
 
 
 def validate_run_config(cfg: RunConfig, task: TaskConfig) -> tuple[np.ndarray, float]:

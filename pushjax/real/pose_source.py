@@ -124,9 +124,21 @@ class TagPoseEstimator:
         sub_intr = CameraIntrinsics(i.fx, i.fy, i.cx - x0, i.cy - y0, x1 - x0, y1 - y0, i.dist)
         return sub, sub_intr, (x0, y0)
 
-    def _ray_plane(self, uv, z, R_bc, t_bc):
-        """Point where the camera ray through pixel ``uv`` meets the plane ``z`` (base frame)."""
-        ray = R_bc @ (self._Kinv @ np.array([uv[0], uv[1], 1.0]))
+    def _normalized(self, uv_px: np.ndarray) -> np.ndarray:
+        """Pixels (N, 2) -> undistorted normalized image coordinates (N, 2): ``K^-1 [u v 1]``
+        with the lens distortion (``CameraIntrinsics.dist``) removed, so that each is the
+        direction of a straight camera ray (a pinhole render has no distortion: ``K^-1`` only)."""
+        uv_px = np.asarray(uv_px, np.float64).reshape(-1, 2)
+        if not np.any(self.intr.dist_coeffs):
+            return (np.column_stack([uv_px, np.ones(len(uv_px))]) @ self._Kinv.T)[:, :2]
+        import cv2  # noqa: PLC0415 (perception already needs it; only a distorted lens here)
+        return cv2.undistortPoints(uv_px.reshape(-1, 1, 2), self.intr.K, self.intr.dist_coeffs).reshape(-1, 2)
+
+    @staticmethod
+    def _ray_plane(n_xy, z, R_bc, t_bc):
+        """Point where the camera ray through the normalized image point ``n_xy`` meets the
+        plane ``z`` (base frame), or None when the ray misses it."""
+        ray = R_bc @ np.array([n_xy[0], n_xy[1], 1.0])
         if abs(ray[2]) < 1e-9:
             return None
         s = (z - t_bc[2]) / ray[2]
@@ -134,7 +146,8 @@ class TagPoseEstimator:
 
     @staticmethod
     def _center_px(c: np.ndarray) -> np.ndarray:
-        """Intersection of the diagonals (the projection of the tag centre)."""
+        """Intersection of the diagonals (the projection of the tag centre; in undistorted
+        coordinates, where straight lines stay straight)."""
         p1, p3, p2, p4 = c[0], c[2], c[1], c[3]
         A = np.column_stack([p3 - p1, p2 - p4])
         s = np.linalg.solve(A, p2 - p1)[0]
@@ -172,11 +185,11 @@ class TagPoseEstimator:
                 R_ot = invert_T(tag.T_tag_object)[:3, :3]
                 h = self.table_z + tag.center_height_m
                 pts_tag = tag_object_points(tag.size_m)
+                n = self._normalized(corners)
                 P = []
-                for uv, pt in zip(corners, pts_tag):
-                    P.append(self._ray_plane(uv, h + float((R_ot @ pt)[2]), R_bc, t_bc))
-                c = self._center_px(corners)
-                p_tag = self._ray_plane(c, h, R_bc, t_bc)
+                for n_xy, pt in zip(n, pts_tag):
+                    P.append(self._ray_plane(n_xy, h + float((R_ot @ pt)[2]), R_bc, t_bc))
+                p_tag = self._ray_plane(self._center_px(n), h, R_bc, t_bc)
                 if p_tag is None or any(v is None for v in P):
                     continue
                 ex = (P[1] - P[0]) + (P[2] - P[3])            # tag +x edges, base frame

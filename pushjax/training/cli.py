@@ -35,7 +35,8 @@ from typing import Callable
 
 PROCESS_START = time.time()  # metrics' wall_s counts from here: imports, model load, compile, training
 
-from pushjax.cli_args import EXIT_INTERRUPTED, EXIT_USAGE, Parser, add_object, add_out, add_seed  # noqa: E402
+from pushjax.cli_args import (EXIT_INTERRUPTED, EXIT_USAGE, Parser, add_object, add_out, add_seed,  # noqa: E402
+                              positive_int, seed_int)
 from pushjax.training.presets import DEFAULT_PRESET, PRESETS, UTD_ONE  # noqa: E402  (config only: no JAX)
 
 
@@ -48,16 +49,6 @@ def _alpha(text: str):
         raise argparse.ArgumentTypeError(f"--alpha takes a number or 'auto', not {text!r}") from None
     if value < 0:
         raise argparse.ArgumentTypeError("--alpha must be >= 0")
-    return value
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(float(text))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, not {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
     return value
 
 
@@ -83,14 +74,14 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--object-family", metavar="NAME",
                    help="train on a family of procedural shapes instead (pushjax.shapes: train, "
                         "train-stratified, train-stable (recommended) or eval), one drawn per episode")
-    p.add_argument("--family-count", type=_positive_int, help="shapes in the family (default 10)")
-    p.add_argument("--family-seed", type=int, metavar="SEED",
+    p.add_argument("--family-count", type=positive_int, help="shapes in the family (default 10)")
+    p.add_argument("--family-seed", type=seed_int, metavar="SEED",
                    help="seed of the family's shape draw (default 0; pushjax.shapes.generate), independent "
                         "of --seed")
-    p.add_argument("--num-envs", type=_positive_int, help="parallel environments (paper: 64)")
-    p.add_argument("--total-steps", type=_positive_int, help="environment steps in all (default 3,000,000)")
-    p.add_argument("--epochs", type=_positive_int, help="epochs; one evaluation after each (default 150)")
-    p.add_argument("--eval-episodes", type=_positive_int, help="evaluation episodes per epoch (default 50)")
+    p.add_argument("--num-envs", type=positive_int, help="parallel environments (paper: 64)")
+    p.add_argument("--total-steps", type=positive_int, help="environment steps in all (default 3,000,000)")
+    p.add_argument("--epochs", type=positive_int, help="epochs; one evaluation after each (default 150)")
+    p.add_argument("--eval-episodes", type=positive_int, help="evaluation episodes per epoch (default 50)")
     add_seed(p, what="networks, episodes and exploration")
     add_out(p, what="run directory (default runs/<reward>-s<seed>-<time>)")
     p.add_argument("--resume", type=pathlib.Path, metavar="DIR",
@@ -102,23 +93,23 @@ def parser() -> argparse.ArgumentParser:
                         "actor and normalizer); same observation options and --hidden (pushjax learner; "
                         "README)")
     g = p.add_argument_group("SAC (defaults: the preset; in brackets: the paper)")
-    g.add_argument("--batch-size", type=_positive_int, help="minibatch size (paper 100)")
+    g.add_argument("--batch-size", type=positive_int, help="minibatch size (paper 100)")
     g.add_argument("--learning-rate", "--lr", type=float, help="Adam learning rate (paper 1e-3)")
-    g.add_argument("--buffer-size", type=_positive_int, help="replay buffer size (paper 1e6)")
+    g.add_argument("--buffer-size", type=positive_int, help="replay buffer size (paper 1e6)")
     g.add_argument("--discount", type=float, help="discount gamma (paper 0.99)")
     g.add_argument("--tau", type=float, help="target-network rate; polyak = 1 - tau (paper 0.005)")
     g.add_argument("--alpha", type=_alpha, default=None,
                    help="entropy coefficient: a number (paper: 0.2, fixed) or 'auto' (learned, Brax's default)")
-    g.add_argument("--grad-updates-per-step", type=_positive_int, help="gradient updates per vectorized environment step (paper preset: = --num-envs, "
+    g.add_argument("--grad-updates-per-step", type=positive_int, help="gradient updates per vectorized environment step (paper preset: = --num-envs, "
                         "one update per environment step)")
     g.add_argument("--hidden", type=_sizes, help="hidden layer sizes for actor and critics (256,256)")
-    g.add_argument("--min-replay", type=_positive_int, help="transitions collected before learning (1000)")
+    g.add_argument("--min-replay", type=positive_int, help="transitions collected before learning (1000)")
     g.add_argument("--critic-layer-norm", action="store_true", default=None,
                    help="LayerNorm in the critics' hidden layers (not in the paper; off)")
     g.add_argument("--alpha-init", type=float, help="learned alpha's initial value (with --alpha auto; 1.0)")
     g.add_argument("--target-entropy", type=float, help="learned alpha's entropy target (-0.5 x action size)")
     g.add_argument("--weight-decay", type=float, help="AdamW decoupled weight decay (0: Adam)")
-    g.add_argument("--n-step", type=_positive_int, metavar="N",
+    g.add_argument("--n-step", type=positive_int, metavar="N",
                    help="n-step returns for the critic (1: one-step SAC, the paper; pushjax learner)")
     g.add_argument("--demo-fraction", type=float, metavar="F",
                    help="scripted exploration: this fraction of the training environments acts with the "
@@ -130,13 +121,13 @@ def parser() -> argparse.ArgumentParser:
     g.add_argument("--algo", choices=("pushjax", "brax"), default=None,
                    help="pushjax: our learner, one compiled program (default); brax: Brax's sac.train, "
                         "the reference, for comparison")
-    g.add_argument("--steps-per-call", type=_positive_int,
+    g.add_argument("--steps-per-call", type=positive_int,
                    help="vectorized env steps per call of the compiled program (pushjax learner; 20)")
     g.add_argument("--save-replay-buffer", action="store_true", default=None,
                    help="keep the replay buffer in RUN/last, so --resume continues with it (pushjax learner)")
     t = p.add_argument_group("task choices (the paper is silent; see README)")
     t.add_argument("--failure-penalty", type=float, help="reward when the object leaves the workspace (-200)")
-    t.add_argument("--max-steps", type=_positive_int, help="step limit per episode (100 = 5 s)")
+    t.add_argument("--max-steps", type=positive_int, help="step limit per episode (100 = 5 s)")
     t.add_argument("--progress-shaping", type=float, metavar="K",
                    help="potential-based progress term K*(d2_prev - gamma*d2), reward per metre "
                         "(paper: none, 0; fast preset: 30). Leaves the optimal policy unchanged")
@@ -156,7 +147,7 @@ def parser() -> argparse.ArgumentParser:
                         "mass in K base-frame directions, m (paper: no, 0; e.g. 8; pushjax.footprint)")
     t.add_argument("--impl", choices=("auto", "jax", "warp"), default="auto",
                    help="MJX physics backend (auto: warp if installed, else jax)")
-    p.add_argument("--devices", type=_positive_int, help="local devices to use (default: all)")
+    p.add_argument("--devices", type=positive_int, help="local devices to use (default: all)")
     p.add_argument("--quiet", action="store_true", help="no per-epoch progress lines")
     p.add_argument("--print-config", action="store_true",
                    help="print the resolved configuration as JSON (the 'config' of RUN/config.json and of "
