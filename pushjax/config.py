@@ -12,6 +12,7 @@ All dataclasses are frozen; build variants with ``dataclasses.replace``.
 from __future__ import annotations
 
 import dataclasses
+import math
 import pathlib
 from dataclasses import dataclass, field
 from typing import Literal
@@ -167,8 +168,12 @@ class TaskConfig:
         if not 0 <= self.observe_object_shape <= MAX_SHAPE_DIRECTIONS:
             raise ConfigError(f"observe_object_shape (directions of the shape descriptor) must be 0 (off) to "
                               f"{MAX_SHAPE_DIRECTIONS}, got {self.observe_object_shape}")
-        if self.progress_shaping_per_m < 0:
-            raise ConfigError(f"progress shaping must be >= 0, got {self.progress_shaping_per_m}")
+        if not (math.isfinite(self.progress_shaping_per_m) and self.progress_shaping_per_m >= 0):
+            raise ConfigError(f"progress shaping must be a finite number >= 0, got {self.progress_shaping_per_m}")
+        for name in ("failure_penalty", "success_bonus", "contact_reward_floor"):
+            value = getattr(self, name)
+            if value is not None and not math.isfinite(value):
+                raise ConfigError(f"{name} must be a finite number, got {value}")
         for name in ("max_dxy_m", "max_dyaw_rad", "success_radius_m", "control_hz"):
             if getattr(self, name) <= 0:
                 raise ConfigError(f"{name} must be > 0, got {getattr(self, name)}")
@@ -273,8 +278,12 @@ class TrainConfig:
             raise ConfigError(f"--total-steps ({self.total_steps}) must be >= --epochs ({self.epochs})")
         if self.sac.batch_size < 1 or self.sac.grad_updates_per_step < 1:
             raise ConfigError("batch size and gradient updates per step must be >= 1")
-        if self.sac.alpha is not None and self.sac.alpha < 0:
-            raise ConfigError(f"--alpha must be >= 0 or 'auto', got {self.sac.alpha}")
+        if self.sac.alpha is not None and not (math.isfinite(self.sac.alpha) and self.sac.alpha >= 0):
+            raise ConfigError(f"--alpha must be a finite number >= 0 or 'auto', got {self.sac.alpha}")
+        if not 0.0 < self.sac.discount <= 1.0 or not 0.0 < self.sac.tau <= 1.0:
+            raise ConfigError(f"--discount and --tau must be in (0, 1], got {self.sac.discount} and {self.sac.tau}")
+        if not (math.isfinite(self.sac.learning_rate) and self.sac.learning_rate > 0):
+            raise ConfigError(f"--learning-rate must be a finite number > 0, got {self.sac.learning_rate}")
         if self.algo not in ("pushjax", "brax"):
             raise ConfigError(f"unknown --algo {self.algo!r}; choose pushjax or brax")
         if self.steps_per_call < 1:
@@ -321,7 +330,10 @@ def _build(cls, data: dict):
             continue  # tolerate keys from newer versions
         sub = {"env": EnvConfig, "sac": SACConfig, "task": TaskConfig,
                "randomization": RandomizationConfig}.get(key)
-        if sub is not None and isinstance(value, dict):
+        if sub is not None:
+            if not isinstance(value, dict):
+                raise TypeError(f"{cls.__name__}.{key} must be a mapping of {sub.__name__}'s fields, "
+                                f"got {type(value).__name__}")
             value = _build(sub, value)
         elif isinstance(value, list):
             value = tuple(value)

@@ -326,19 +326,35 @@ def family_files(family_name: str, count: int, seed: int) -> list[pathlib.Path]:
         return write(shapes, pathlib.Path(tempfile.mkdtemp(prefix="pushjax-shapes-")))
 
 
+MAX_COUNT = 10_000  # shapes one command generates (a family scene of more would not compile anyway)
+
+
 def main(argv=None) -> int:
+    import argparse  # noqa: PLC0415
+
     from pushjax.cli_args import EXIT_USAGE, Parser, add_out, add_seed  # noqa: PLC0415
-    p = Parser(prog="python -m pushjax.shapes", description=__doc__.split("\n\n")[0])
-    p.add_argument("--family", default="eval", help=f"one of {', '.join(FAMILIES)} (default eval)")
-    p.add_argument("--count", type=int, default=10, help="shapes to generate (default 10)")
+    p = Parser(prog="python -m pushjax.shapes", description=__doc__.split("\n\n")[0],
+               epilog="example: python -m pushjax.shapes --family eval --count 12 --seed 1 --out runs/shapes_eval",
+               formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--family", default="eval", choices=tuple(FAMILIES), help="shape family (default eval)")
+    p.add_argument("--count", type=int, default=10, help=f"shapes to generate, 1-{MAX_COUNT:,} (default 10)")
     add_seed(p, what="the shapes' parameters", default=1)
     add_out(p, what="directory for the object files", required=True)
+    p.add_argument("--overwrite", action="store_true", help="replace another set of shapes already in --out")
     p.add_argument("--no-check", action="store_true", help="skip compiling each shape with the arena")
     args = p.parse_args(argv)
     try:
-        if args.count < 1:
-            raise ShapeFamilyError("--count must be >= 1")
-        paths = write(generate(args.family, args.count, args.seed), args.out)
+        if not 1 <= args.count <= MAX_COUNT:
+            raise ShapeFamilyError(f"--count must be in [1, {MAX_COUNT:,}], got {args.count}")
+        if args.out.exists() and not args.out.is_dir():
+            raise ShapeFamilyError(f"--out {args.out} is a file; give a directory for the object files")
+        shapes = generate(args.family, args.count, args.seed)
+        index = args.out / "shapes.json"
+        if index.is_file() and not args.overwrite and \
+                set(json.loads(index.read_text() or "{}")) != {s.name for s in shapes}:
+            raise ShapeFamilyError(f"--out {args.out} holds other shapes (its shapes.json); pass --overwrite or "
+                                   "another --out")
+        paths = write(shapes, args.out)
         if not args.no_check:
             from pushjax.scene import ObjectFileError, build_scene  # noqa: PLC0415
             for path in paths:
@@ -348,6 +364,10 @@ def main(argv=None) -> int:
                     raise ShapeFamilyError(f"generated {path.name} does not load: {exc}") from None
     except ShapeFamilyError as exc:
         print(f"error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except (OSError, ValueError) as exc:  # an unwritable --out, an unreadable shapes.json
+        print(f"error: --out {args.out}: {getattr(exc, 'strerror', None) or exc}; choose another --out",
+              file=sys.stderr)
         return EXIT_USAGE
     print(f"{len(paths)} objects in {args.out} (index: {args.out / 'shapes.json'})")
     return 0

@@ -303,3 +303,35 @@ def test_shipped_family_checkpoint_pushes_a_t_shape_to_random_targets():
                 break
         wins += info.success
     assert len(targets) == 3 and wins >= 2
+
+
+def test_an_existing_report_is_kept_without_overwrite(tmp_path, capsys):
+    js = tmp_path / "r.json"
+    js.write_text('{"earlier": true}')
+    argv = ["--policy", "scripted", "--objects", "block", "--episodes", "1", "--no-figures", "--json", str(js),
+            "--quiet"]
+    err = _check_error(capsys, main(argv))
+    assert "pass --overwrite" in err and js.read_text() == '{"earlier": true}'
+    assert main([*argv, "--overwrite"]) == 0 and "objects" in json.loads(js.read_text())
+
+
+def test_earlier_figures_are_kept_without_overwrite(tmp_path, capsys):
+    out = tmp_path / "figs"
+    out.mkdir()
+    (out / "success.png").write_bytes(b"earlier")
+    err = _check_error(capsys, main(["--policy", "scripted", "--objects", "block", "--episodes", "1",
+                                     "--out", str(out), "--quiet"]))
+    assert "holds the figures of an earlier evaluation" in err and (out / "success.png").read_bytes() == b"earlier"
+
+
+def test_video_with_a_bad_suffix_creates_nothing(tmp_path, capsys):
+    err = _check_error(capsys, main(["--policy", "scripted", "--objects", "block", "--episodes", "1",
+                                     "--no-figures", "--video", str(tmp_path / "new" / "v.txt")]))
+    if "OSMesa" in err:
+        pytest.skip("no offscreen rendering here (--video is refused before its file name is read)")
+    assert ".mp4 or .gif" in err and not (tmp_path / "new").exists()
+
+
+def test_an_infinite_mass_range_is_refused(capsys):
+    err = _check_error(capsys, main(["--policy", "scripted", "--objects", "block", "--mass-range", "0.1", "inf"]))
+    assert "--mass-range" in err

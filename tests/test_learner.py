@@ -219,6 +219,15 @@ def test_n_step_raises_the_prefill_to_n_steps():
     assert lrn.layout(big, 1).min_replay_per_device == 5000
 
 
+@pytest.mark.parametrize("sac", [SACConfig(replay_buffer_size=1000, min_replay_size=1000, n_step=1),  # ring 768
+                                 SACConfig(replay_buffer_size=2048, min_replay_size=100, n_step=10)])  # 2560
+def test_a_prefill_the_buffer_cannot_hold_is_refused(sac):
+    """Updates wait for min_replay_per_device rows of a ring that holds capacity_per_device:
+    a larger prefill would train to the end without a single update."""
+    with pytest.raises(ConfigError, match="learning would never start"):
+        lrn.layout(TrainConfig(num_envs=256, sac=sac), 1)
+
+
 class _CountingEnv:
     """A Brax-like env whose observation is the step count (for the wrappers)."""
 

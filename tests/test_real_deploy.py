@@ -405,3 +405,46 @@ def test_rendered_pose_estimate_is_accurate(cam_setup):
                            sim_object_tags(cam_setup.tagged), refine_edges=False)
     pose = CameraPoseSource(cam_setup.camera, est).get()
     assert pose is not None and np.linalg.norm(pose.xy - r.object_xy()) < 0.002
+
+
+class _LaggingArm:
+    """A robot whose joints close half the gap to the last command per read (asynchronous
+    motions that lag their waypoints), or never move (``stuck``)."""
+
+    def __init__(self, stuck=False):
+        self.q, self.cmd, self.stuck, self.stopped = np.zeros(7), np.zeros(7), stuck, False
+
+    def read_joints(self):
+        if not self.stuck:
+            self.q = self.q + 0.5 * (self.cmd - self.q)
+        return self.q.copy()
+
+    def command_joints(self, q):
+        self.cmd = np.asarray(q, float)
+
+    def stop(self):
+        self.stopped = True
+
+
+class _Planner:
+    def target_pose(self, xyz):
+        return None, None
+
+    def plan_to_pose(self, q, p, R, max_ticks):
+        return [np.full(7, 0.1 * (k + 1)) for k in range(5)]
+
+
+def test_move_to_start_waits_for_a_lagging_arm():
+    from pushjax.real.deploy import move_to_start
+    arm, clock = _LaggingArm(), FixedRateClock(0.05, realtime=False)
+    move_to_start(arm, _Planner(), TASK, clock)
+    assert np.max(np.abs(arm.q - 0.5)) < 0.01 and clock.k > 5      # there, after more ticks than waypoints
+    assert not arm.stopped
+
+
+def test_move_to_start_gives_up_on_an_arm_that_does_not_move():
+    from pushjax.real.deploy import move_to_start
+    arm = _LaggingArm(stuck=True)
+    with pytest.raises(RobotError, match="did not reach the start pose"):
+        move_to_start(arm, _Planner(), TASK, FixedRateClock(0.05, realtime=False), settle_ticks=10)
+    assert arm.stopped

@@ -156,10 +156,31 @@ def test_writing_a_family_again_leaves_unchanged_files_alone(tmp_path):
 
 
 def test_unknown_family_is_a_one_line_error(capsys, tmp_path):
-    assert shapes.main(["--family", "blobs", "--out", str(tmp_path)]) == 2
+    with pytest.raises(SystemExit) as e:
+        shapes.main(["--family", "blobs", "--out", str(tmp_path)])
+    assert e.value.code == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "unknown object family 'blobs'" in err[0]
-    assert "train, train-stratified, train-stable, eval" in err[0]
+    assert len(err) == 1 and "invalid choice: 'blobs'" in err[0]
+    assert "'train', 'train-stratified', 'train-stable', 'eval'" in err[0]
+    with pytest.raises(shapes.ShapeFamilyError, match="unknown object family 'blobs'"):
+        shapes.family("blobs")
+
+
+def test_another_set_of_shapes_in_out_is_kept_without_overwrite(capsys, tmp_path):
+    assert shapes.main(["--count", "2", "--no-check", "--out", str(tmp_path)]) == 0
+    index = (tmp_path / "shapes.json").read_text()
+    assert shapes.main(["--count", "2", "--no-check", "--out", str(tmp_path)]) == 0     # the same set again
+    capsys.readouterr()
+    assert shapes.main(["--count", "3", "--no-check", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "holds other shapes" in err and (tmp_path / "shapes.json").read_text() == index
+    assert shapes.main(["--count", "3", "--no-check", "--out", str(tmp_path), "--overwrite"]) == 0
+
+
+def test_an_out_that_is_a_file_is_a_one_line_error(capsys, tmp_path):
+    (tmp_path / "f").write_text("x")
+    assert shapes.main(["--no-check", "--out", str(tmp_path / "f")]) == 2
+    assert capsys.readouterr().err.strip() == f"error: --out {tmp_path / 'f'} is a file; give a directory for the object files"
 
 
 def test_min_width_is_the_hulls_smallest_width():

@@ -145,16 +145,47 @@ def test_invalid_options_give_one_line_errors(capsys, argv, msg):
 
 def test_a_negative_family_seed_is_a_one_line_error(capsys):
     import train
-    assert train.main(["--object-family", "train", "--family-seed", "-1"]) == 2
+    with pytest.raises(SystemExit) as e:
+        train.main(["--object-family", "train", "--family-seed", "-1"])
+    assert e.value.code == 2
     err = capsys.readouterr().err
-    assert "--family-seed must be >= 0" in err and "Traceback" not in err
+    assert "argument --family-seed: must be in [0, 4294967295]" in err and "Traceback" not in err
+
+
+def test_family_options_without_a_family_are_refused(capsys):
+    import train
+    assert train.main(["--family-count", "20", "--print-config"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "give it too, or drop them" in err and len(err.splitlines()) == 1
+
+
+@pytest.mark.parametrize("kind", ["file", "other files", "under a file"])
+def test_an_out_that_cannot_be_a_run_directory_is_refused(capsys, tmp_path, kind):
+    import train
+    (tmp_path / "notes.txt").write_text("mine")
+    out = {"file": tmp_path / "notes.txt", "other files": tmp_path,
+           "under a file": tmp_path / "notes.txt" / "run"}[kind]
+    assert train.main(["--preset", "smoke", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error: --out") and len(err.splitlines()) == 1 and "Traceback" not in err
+    assert (tmp_path / "notes.txt").read_text() == "mine" and not (tmp_path / "config.json").exists()
+
+
+def test_resume_of_a_checkpoint_names_its_run_directory(capsys, tmp_path):
+    import train
+    ckpt = tmp_path / "run" / "last"
+    ckpt.mkdir(parents=True)
+    (ckpt / "checkpoint.json").write_text("{}")
+    assert train.main(["--resume", str(ckpt)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert f"--resume {tmp_path / 'run'}" in err and len(err.splitlines()) == 1
 
 
 def test_unreadable_resume_directory(capsys, tmp_path):
     import train
     assert train.main(["--resume", str(tmp_path / "missing")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "does not exist" in err[0]
+    assert len(err) == 1 and "no such run directory" in err[0]
 
 
 def test_out_directory_with_a_killed_runs_log_is_not_appended_to(capsys, tmp_path):

@@ -2,6 +2,7 @@
 and one-line errors for a checkpoint that does not fit. No physics: the toy learner of
 test_learner."""
 import dataclasses
+import pathlib
 
 import jax
 import numpy as np
@@ -160,3 +161,22 @@ def test_resume_refuses_init_from(capsys, tmp_path, source):
     d, _, _ = source
     assert train.main(["--resume", str(d.parent), "--init-from", str(d)]) == 2  # d.parent holds last/
     assert "drop --init-from" in capsys.readouterr().err
+
+
+def test_a_checkpoint_whose_config_is_malformed_is_a_one_line_error(tmp_path):
+    """A sub-configuration that is not a mapping (hand-edited or truncated metadata) is a
+    CheckpointError / ConfigError, not an AttributeError deep in loading."""
+    import json
+    import shutil
+
+    from pushjax.policy import load_policy
+    from pushjax.training.checkpoint import CheckpointError
+    d = tmp_path / "ckpt"
+    shutil.copytree(pathlib.Path(__file__).resolve().parent.parent / "checkpoints" / "contact", d)
+    meta = json.loads((d / "checkpoint.json").read_text())
+    meta["config"]["env"]["task"] = "x"
+    (d / "checkpoint.json").write_text(json.dumps(meta))
+    with pytest.raises(CheckpointError, match="configuration does not parse"):
+        load_policy(d, TaskConfig())
+    with pytest.raises(ConfigError, match="configuration does not parse"):
+        warm_start.check(TrainConfig(), d)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import datetime
+import math
 import os
 import pathlib
 import sys
@@ -22,6 +23,7 @@ from pushjax.config import BUILTIN_OBJECTS, TRAINING_OBJECT, UNSEEN_OBJECTS
 from pushjax.errors import first_line
 
 PROG = "eval.py"
+FIGURE_MARKER = "success.png"  # written by every evaluation with figures (pushjax.evaluation.figures)
 
 
 DESCRIPTION = f"""\
@@ -91,6 +93,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="render episodes of the first object on C MuJoCo (camera 'overview') to an mp4, or to an "
                           "animated GIF (half size) when FILE ends in .gif")
     out.add_argument("--video-episodes", type=int, default=3, metavar="K", help="episodes in the video (default 3)")
+    out.add_argument("--overwrite", action="store_true",
+                     help="replace an existing --json / --video file or the figures of an earlier evaluation in --out")
     out.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
 
@@ -148,7 +152,7 @@ def _policy_specs(args) -> list[str]:
     if len(given) != 1:
         raise UsageError("give exactly one of --checkpoint DIR, --policy scripted, --compare CKPT [CKPT ...]")
     for opt, rng, lo_min in (("--mass-range", args.mass_range, 0.0), ("--friction-range", args.friction_range, 0.0)):
-        if rng is not None and not (lo_min < rng[0] <= rng[1]):
+        if rng is not None and not (lo_min < rng[0] <= rng[1] and math.isfinite(rng[1])):
             raise UsageError(f"{opt} takes LO HI with 0 < LO <= HI, got {rng[0]} {rng[1]}")
     specs = list(args.compare) if args.compare else [args.checkpoint or args.policy]
     if args.randomize_target and "scripted" not in specs:
@@ -226,10 +230,17 @@ def _env_config(obj: ObjectSpec, task, randomize_physics: bool, mass_range=None,
     return EnvConfig(object_name=obj.name, object_xml=obj.xml, task=task, randomization=rand)
 
 
-def _writable_file(path: str, what: str) -> pathlib.Path:
+def _writable_file(path: str, what: str, overwrite: bool = False, suffixes: tuple[str, ...] = ()) -> pathlib.Path:
+    """``path`` checked before the evaluation runs (its result would be lost at the end): a file
+    name (of one of ``suffixes`` if given) in a writable directory, created if missing; an
+    existing file only with ``overwrite``."""
     p = pathlib.Path(path)
     if p.is_dir():
         raise UsageError(f"{what} {p} is a directory; give a file name")
+    if suffixes and p.suffix.lower() not in suffixes:
+        raise UsageError(f"{what} {p}: the file name must end in {' or '.join(suffixes)}")
+    if p.exists() and not overwrite:
+        raise UsageError(f"{what} {p} exists; pass --overwrite to replace it, or give another name")
     parent = p.parent if str(p.parent) else pathlib.Path(".")
     if parent.exists() and not parent.is_dir():
         raise UsageError(f"{what} {p}: {parent} is not a directory")
@@ -248,11 +259,14 @@ def run(args) -> int:
         raise UsageError(f"--episodes must be >= 1, got {args.episodes}")
     if args.video and args.video_episodes < 1:
         raise UsageError(f"--video-episodes must be >= 1, got {args.video_episodes}")
-    json_path = _writable_file(args.json, "--json") if args.json else None
-    video_path = _writable_file(args.video, "--video") if args.video else None
-    if video_path is not None:
-        if video_path.suffix.lower() not in (".mp4", ".gif"):
-            raise UsageError(f"--video {video_path}: the file name must end in .mp4 or .gif")
+    json_path = _writable_file(args.json, "--json", args.overwrite) if args.json else None
+    video_path = _writable_file(args.video, "--video", args.overwrite, (".mp4", ".gif")) if args.video else None
+    if not args.no_figures and args.out is not None:
+        if args.out.exists() and not args.out.is_dir():
+            raise UsageError(f"--out {args.out} is a file; give a directory for the figures")
+        if (args.out / FIGURE_MARKER).exists() and not args.overwrite:
+            raise UsageError(f"--out {args.out} holds the figures of an earlier evaluation; pass --overwrite to "
+                             "replace them, or give another --out")
 
     from pushjax.evaluation import figures, runner as R
 

@@ -380,7 +380,7 @@ def _open_franka(args, task: TaskConfig, calib, robot_xml, intr, tags) -> _Sessi
     cam = OpenCVCamera(int(args.camera) if args.camera.isdigit() else args.camera, intr, clock.now)
     robot = None
     try:
-        robot = FrankaRobot(args.ip)
+        robot = FrankaRobot(args.ip, relative_dynamics_factor=args.velocity_scale)
         ctrl = CartesianController(None if robot_xml is None else str(robot_xml), task,
                                    ControllerConfig(dt=task.control_dt, velocity_scale=args.velocity_scale))
         source = CameraPoseSource(cam, TagPoseEstimator(calib.T_base_cam, intr, tags, refine_edges=False))

@@ -510,14 +510,35 @@ def run_loop(robot, pose_source, controller, policy, task: TaskConfig, clock: Fi
     return res
 
 
-def move_to_start(robot, controller, task: TaskConfig, clock: FixedRateClock, max_ticks: int = 400) -> None:
+START_TOLERANCE_RAD = 0.01   # move_to_start: every joint this close to the start posture ends the move
+START_SETTLE_TICKS = 60      # ... within this many ticks after the last waypoint (3 s at 20 Hz)
+
+
+def move_to_start(robot, controller, task: TaskConfig, clock: FixedRateClock, max_ticks: int = 400,
+                  settle_ticks: int = START_SETTLE_TICKS, tolerance_rad: float = START_TOLERANCE_RAD) -> None:
     """Bring the pusher to the task's start pose (``pusher_start_xy_m`` at the pusher height,
-    neutral yaw) along velocity-limited joint waypoints, one per tick; stops the robot on error."""
+    neutral yaw) along velocity-limited joint waypoints, one per tick, then wait until the arm
+    is there (a real arm's asynchronous motions lag the waypoints: the policy must not start
+    mid-move). Stops the robot on error; RobotError when it does not arrive in ``settle_ticks``."""
+    from pushjax.real.robot import RobotError  # noqa: PLC0415
+
     p, R = controller.target_pose((*task.pusher_start_xy_m, 0.0))
     try:
+        q_goal = None
         for q in controller.plan_to_pose(robot.read_joints(), p, R, max_ticks=max_ticks):
             robot.command_joints(q)
+            q_goal = np.asarray(q, float)
             clock.wait()
+        if q_goal is None:
+            return
+        for _ in range(settle_ticks + 1):
+            err = float(np.max(np.abs(robot.read_joints() - q_goal)))
+            if err < tolerance_rad:
+                return
+            robot.command_joints(q_goal)
+            clock.wait()
+        raise RobotError(f"the arm did not reach the start pose within {settle_ticks * clock.period:.1f} s of its "
+                         f"last waypoint (a joint is {err:.3f} rad off): check --velocity-scale and the robot's state")
     except BaseException:
         robot.stop()
         raise

@@ -270,6 +270,10 @@ class OpenCVCamera:
             raise PerceptionError(f"no camera at {index!r} (cv2.VideoCapture could not open it)")
         self._cap.set(cv2.CAP_PROP_FRAME_WIDTH, intrinsics.width)
         self._cap.set(cv2.CAP_PROP_FRAME_HEIGHT, intrinsics.height)
+        # Keep one frame queued, not V4L2's usual four: a 30 fps camera read at 20 Hz would
+        # otherwise hand out frames 100+ ms old, stamped at read time (the pose-age check could
+        # not see it). Not every backend honours it.
+        self._cap.set(cv2.CAP_PROP_BUFFERSIZE, 1)
         self.intrinsics = intrinsics
         self.clock = clock
         self.index = index

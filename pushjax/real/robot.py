@@ -199,10 +199,14 @@ class FrankaRobot:
 
     Args:
         ip: the robot's FCI IP address.
-        relative_dynamics_factor: franky's velocity/acceleration/jerk scale (0, 1].
+        relative_dynamics_factor: franky's velocity/acceleration/jerk scale (0, 1]. The deploy
+            CLI passes ``--velocity-scale``, the controller's joint velocity cap, so that both
+            limit the arm alike; below 1 the arm moves less per tick than the policy trained with.
     """
 
-    def __init__(self, ip: str, relative_dynamics_factor: float = 0.1):
+    def __init__(self, ip: str, relative_dynamics_factor: float = 1.0):
+        if not 0 < relative_dynamics_factor <= 1:
+            raise RobotError(f"relative_dynamics_factor must be in (0, 1], got {relative_dynamics_factor}")
         try:
             import franky  # noqa: F401
         except ImportError:

@@ -239,6 +239,13 @@ def resumed_config(run_dir: pathlib.Path):
     from pushjax.config import ConfigError, train_config_from_dict  # noqa: PLC0415
     from pushjax.training import checkpoint as ckpt  # noqa: PLC0415
 
+    if (run_dir / "checkpoint.json").is_file():
+        raise ConfigError(f"{run_dir} is a checkpoint; --resume takes the run directory that holds it: "
+                          f"--resume {run_dir.parent}")
+    if not run_dir.is_dir():
+        raise ConfigError(f"--resume {run_dir}: no such run directory")
+    if not (run_dir / "last").is_dir():
+        raise ConfigError(f"--resume {run_dir}: not a training run directory (no last/ checkpoint in it)")
     try:
         meta = ckpt.read_meta(run_dir / "last")
         return train_config_from_dict(meta["config"])
@@ -262,20 +269,50 @@ def run_config(args):
             raise ConfigError(f"checkpoint {learner.parent}: learner-state file {learner.name} is missing "
                               "(a policy-only checkpoint cannot be resumed)")
         return cfg, args.resume
+    if args.object_family is None and (args.family_count is not None or args.family_seed is not None):
+        raise ConfigError("--family-count and --family-seed choose the shapes of --object-family NAME: give it "
+                          "too, or drop them")
     cfg = build_config(args).validate()
     out = args.out or default_out(cfg)
-    if args.print_config:
-        return cfg, out
     if cfg.init_from is not None:  # the checkpoint's metadata, before anything is built
         from pushjax.training import warm_start  # noqa: PLC0415
 
         warm_start.check(cfg, cfg.init_from)
+    if args.print_config:
+        return cfg, out
+    _check_out(out)
     if (out / "last").exists():
         raise ConfigError(f"{out} already holds a run; use --resume {out} or another --out")
     if (out / "metrics.jsonl").exists():  # killed before its first checkpoint: nothing to resume
         raise ConfigError(f"{out} holds the log of a run that stopped before its first checkpoint; "
                           f"use another --out (or delete {out})")
     return cfg, out
+
+
+RUN_FILES = {"config.json", "metrics.jsonl", "tensorboard", "last", "best", "final"}  # what a run directory holds
+
+
+def _check_out(out: pathlib.Path) -> None:
+    """ConfigError unless ``out`` can become this run's directory: missing (created), empty, or
+    a run directory (refused below with how to resume); never a file or a folder of other files
+    (a run writes config.json and metrics.jsonl there, replacing files of those names)."""
+    from pushjax.config import ConfigError  # noqa: PLC0415
+
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"--out {out} is a file; give a directory for the run")
+    for parent in out.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise ConfigError(f"--out {out}: {parent} is a file, not a directory")
+            if not os.access(parent, os.W_OK | os.X_OK) and not out.exists():
+                raise ConfigError(f"--out {out}: cannot create it in {parent} (not writable); choose another --out")
+            break
+    if out.is_dir():
+        others = sorted(p.name for p in out.iterdir() if p.name not in RUN_FILES)
+        if others:
+            shown = ", ".join(others[:3]) + (", ..." if len(others) > 3 else "")
+            raise ConfigError(f"--out {out} is a directory of other files ({shown}); give a new or empty "
+                              "directory for the run")
 
 
 def print_config(args) -> int:
@@ -353,6 +390,11 @@ def main(argv=None, on_run_dir: Callable[[pathlib.Path], None] | None = None) ->
         result = _train(args, cfg, out)
     except (ConfigError, ObjectFileError, ckpt.CheckpointError, PushjaxError) as exc:
         print(f"error: {exc}", file=sys.stderr)
+        _remove_if_empty_run(out if "created" in locals() and created else None)
+        return EXIT_USAGE
+    except OSError as exc:  # the run directory or a file in it cannot be written
+        where = f": {exc.filename}" if exc.filename else ""
+        print(f"error: cannot write the run{where}: {exc.strerror or exc}; choose another --out", file=sys.stderr)
         _remove_if_empty_run(out if "created" in locals() and created else None)
         return EXIT_USAGE
     except KeyboardInterrupt:

@@ -115,13 +115,20 @@ def layout(cfg: TrainConfig, devices: int, total_steps: int | None = None, epoch
     if sac.min_replay_size > sac.replay_buffer_size:
         raise ConfigError(f"--min-replay ({sac.min_replay_size}) is larger than --buffer-size "
                           f"({sac.replay_buffer_size}): training would never start")
+    # n-step targets need n - 1 newer rows of every environment: prefill at least n steps
+    min_replay = max(1, math.ceil(sac.min_replay_size / devices), sac.n_step * n)
+    if min_replay > capacity:
+        raise ConfigError(
+            f"learning would never start: the replay buffer holds {capacity * devices:,} transitions (--buffer-size "
+            f"{sac.replay_buffer_size:,} in whole steps of {cfg.num_envs} envs) and updates wait for "
+            f"{min_replay * devices:,} (--min-replay {sac.min_replay_size:,}, at least --n-step x --num-envs); "
+            "raise --buffer-size or lower --min-replay / --n-step")
     iters = max(1, math.ceil(total_steps / epochs / cfg.num_envs))  # vectorized steps per epoch
     per_call = max(1, min(cfg.steps_per_call, iters))
     max_steps = cfg.env.task.max_steps
     return Layout(devices=devices, envs_per_device=n, batch_per_device=sac.batch_size // devices,
                   capacity_per_device=capacity,
-                  # n-step targets need n - 1 newer rows of every environment: prefill at least n steps
-                  min_replay_per_device=max(1, math.ceil(sac.min_replay_size / devices), sac.n_step * n),
+                  min_replay_per_device=min_replay,
                   steps_per_call=per_call, calls_per_epoch=math.ceil(iters / per_call),
                   eval_calls=math.ceil(max_steps / per_call),
                   eval_batches=max(1, math.ceil(cfg.eval_episodes / cfg.num_envs)))
