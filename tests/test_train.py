@@ -343,3 +343,10 @@ def test_init_from_starts_a_new_run_with_the_sources_networks(fixed_run, tmp_pat
 def jax_leaves(tree):
     import jax
     return jax.tree.leaves(tree)
+
+
+def test_an_unknown_object_is_refused_by_the_dry_run_too(capsys):
+    import train
+    assert train.main(["--object", "nosuch", "--print-config"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "--object nosuch: neither a built-in object" in err and len(err.splitlines()) == 1

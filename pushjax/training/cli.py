@@ -272,6 +272,11 @@ def run_config(args):
     if args.object_family is None and (args.family_count is not None or args.family_seed is not None):
         raise ConfigError("--family-count and --family-seed choose the shapes of --object-family NAME: give it "
                           "too, or drop them")
+    from pushjax.config import BUILTIN_OBJECTS  # noqa: PLC0415
+
+    if args.object_family is None and args.object not in BUILTIN_OBJECTS and not pathlib.Path(args.object).is_file():
+        raise ConfigError(f"--object {args.object}: neither a built-in object ({', '.join(BUILTIN_OBJECTS)}) nor an "
+                          "existing object .xml file")
     cfg = build_config(args).validate()
     out = args.out or default_out(cfg)
     if cfg.init_from is not None:  # the checkpoint's metadata, before anything is built

@@ -125,7 +125,8 @@ def train(cfg: TrainConfig, run_dir: str | pathlib.Path, *, resume_dir: str | pa
     remaining_epochs = cfg.epochs - start_epoch
     remaining_steps = cfg.total_steps - start_step
     if remaining_epochs < 1 or remaining_steps < 1:
-        raise ConfigError(f"nothing left to train: the run is at epoch {start_epoch} / step {start_step:,}")
+        raise ConfigError(f"nothing left to train: the run is at epoch {start_epoch} / step {start_step:,}; to "
+                          f"extend it pass --epochs > {start_epoch} and --total-steps > {start_step:,}")
     (run_dir / "config.json").write_text(json.dumps(
         {"config": to_dict(cfg), "devices": devices, "device_kind": jax.devices()[0].device_kind,
          "backend": jax.default_backend(), "resumed_from": str(resume_dir) if resume_dir else None,
