@@ -350,3 +350,19 @@ def test_an_unknown_object_is_refused_by_the_dry_run_too(capsys):
     assert train.main(["--object", "nosuch", "--print-config"]) == 2
     err = capsys.readouterr().err.strip()
     assert "--object nosuch: neither a built-in object" in err and len(err.splitlines()) == 1
+
+
+def test_a_run_directory_in_use_is_refused(tmp_path):
+    """Two processes training into one directory (a --resume of a run still training) would
+    interleave checkpoints and metrics: the second one is refused, naming the first's pid."""
+    import os
+
+    from pushjax.config import ConfigError
+    from pushjax.training.sac import lock_run_dir
+    held = lock_run_dir(tmp_path)
+    if held is None:
+        pytest.skip("no flock here")
+    with pytest.raises(ConfigError, match=f"in use by another training process \\(pid {os.getpid()}\\)"):
+        lock_run_dir(tmp_path)
+    held.close()
+    lock_run_dir(tmp_path).close()      # free again once the holder is gone

@@ -294,7 +294,7 @@ def run_config(args):
     return cfg, out
 
 
-RUN_FILES = {"config.json", "metrics.jsonl", "tensorboard", "last", "best", "final"}  # what a run directory holds
+RUN_FILES = {"config.json", "metrics.jsonl", "tensorboard", "last", "best", "final", ".lock"}  # a run directory's
 
 
 def _check_out(out: pathlib.Path) -> None:
@@ -339,7 +339,7 @@ def _remove_if_empty_run(out: pathlib.Path | None) -> None:
     """A run directory this command created and that holds nothing but config.json (and an empty
     TensorBoard log; the run
     failed before training: bad object file, missing warp-lang) is removed again."""
-    if out is not None and out.is_dir() and {p.name for p in out.iterdir()} <= {"config.json", "tensorboard"}:
+    if out is not None and out.is_dir() and {p.name for p in out.iterdir()} <= {"config.json", "tensorboard", ".lock"}:
         import shutil  # noqa: PLC0415
 
         shutil.rmtree(out, ignore_errors=True)

@@ -21,6 +21,7 @@ to start from a checkpoint: a new run, only the networks carried over
 from __future__ import annotations
 
 import json
+import os
 import pathlib
 from dataclasses import dataclass
 
@@ -99,6 +100,34 @@ class EpochSink:
         return rec
 
 
+RUN_LOCK = ".lock"  # in the run directory: held (flock) by the process training into it
+
+
+def lock_run_dir(run_dir: pathlib.Path):
+    """An exclusive lock on ``run_dir`` for this process (released when the returned file is
+    closed or the process ends, however it ends); ConfigError, naming the holder's pid, when
+    another process trains there (a --resume of a run still training, two runs with one --out:
+    their checkpoints and metrics.jsonl would interleave). None where flock does not exist."""
+    try:
+        import fcntl  # noqa: PLC0415
+    except ImportError:  # not POSIX
+        return None
+    f = open(run_dir / RUN_LOCK, "a+")
+    try:
+        fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        f.seek(0)
+        pid = f.read().strip()
+        f.close()
+        raise ConfigError(f"{run_dir} is in use by another training process{f' (pid {pid})' if pid else ''}: "
+                          "wait for it to finish or stop it first") from None
+    f.seek(0)
+    f.truncate()
+    f.write(f"{os.getpid()}\n")
+    f.flush()
+    return f
+
+
 def train(cfg: TrainConfig, run_dir: str | pathlib.Path, *, resume_dir: str | pathlib.Path | None = None,
           quiet: bool = False, started_at: float | None = None) -> TrainResult:
     """Train; ``started_at`` (``time.time()``, default now) is the origin of the logged wall_s
@@ -106,6 +135,7 @@ def train(cfg: TrainConfig, run_dir: str | pathlib.Path, *, resume_dir: str | pa
     cfg = cfg.validate()
     run_dir = pathlib.Path(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
+    lock = lock_run_dir(run_dir)  # noqa: F841 (held until train returns)
     resume = resume_point(pathlib.Path(resume_dir)) if resume_dir is not None else None
     warm = None  # --init-from: which checkpoint, what carries over (recorded in config.json)
     if resume is None and cfg.init_from is not None:
