@@ -87,6 +87,22 @@ PRINCIPAL_POINT_TOL_PX = 1.0                    # cx, cy
 DIST_TOL = 1e-3                                 # distortion coefficients, absolute
 
 
+DESCRIPTION = "Run a pushing policy on a robot (simulated or a real Franka) through mink IK, or calibrate its camera."
+EXITS = ("exit codes: 0 success; 1 the run stopped without success (time limit or a safety stop,\n"
+         "summary.json says which); 2 bad input or an error (one line on stderr); 130 interrupted (Ctrl-C)")
+RUN_EXAMPLES = """examples:
+  python -m pushjax.real run --robot sim --perception truth --fast                    # scripted pusher, true poses
+  python -m pushjax.real run --robot sim --checkpoint checkpoints/contact --calibration runs/calib.json
+  python -m pushjax.real run --robot sim --checkpoint checkpoints/contact_family_finetuned \\
+      --calibration runs/calib.json --object mjcf/objects/eval_set/eval04_T.xml --target 0.52 -0.08
+  python -m pushjax.real run --robot franka --checkpoint checkpoints/contact --calibration calib.json \\
+      --intrinsics camera.json --object-tags tags.json --velocity-scale 0.3
+
+"""
+EPILOG = ("subcommands: calibrate (hand-eye calibration) and run (a policy);\n"
+          "python -m pushjax.real run --help for the run's options and examples.\n\n" + EXITS)
+
+
 class CliError(PushjaxError):
     pass
 
@@ -109,7 +125,8 @@ def _task_and_policy(checkpoint: str):
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = Parser(prog="python -m pushjax.real", description=__doc__.split("\n\n")[0])
+    raw = argparse.RawDescriptionHelpFormatter
+    p = Parser(prog="python -m pushjax.real", description=DESCRIPTION, epilog=EPILOG, formatter_class=raw)
     sub = p.add_subparsers(dest="command", required=True)
 
     def robot_args(sp):
@@ -134,13 +151,22 @@ def _parser() -> argparse.ArgumentParser:
         sp.add_argument("--camera", default="0", help="franka: cv2.VideoCapture index or URL (default 0)")
         sp.add_argument("--intrinsics", help="franka: camera intrinsics JSON")
 
-    c = sub.add_parser("calibrate", help="hand-eye calibration (eye-to-hand, tag on the hand)")
+    c = sub.add_parser("calibrate", help="hand-eye calibration (eye-to-hand, tag on the hand)", formatter_class=raw,
+                       description="Move the hand through calibration stations, detect the tag on it in the camera\n"
+                                   "image and solve Tsai's eye-to-hand calibration; writes T_base_cam and the camera's\n"
+                                   "intrinsics to --out (simulated robot only: on a real one record pairs with\n"
+                                   "pushjax.real.handeye.record_pairs).",
+                       epilog="example:\n  python -m pushjax.real calibrate --robot sim --out runs/calib.json\n\n" + EXITS)
     robot_args(c)
     c.add_argument("--poses", type=positive_int, default=12, help="calibration poses of the hand (default 12)")
     add_out(c, what="calibration JSON to write", required=True)
     c.add_argument("--overwrite", action="store_true", help="replace the calibration already in --out")
 
-    r = sub.add_parser("run", help="run a policy")
+    r = sub.add_parser("run", help="run a policy", formatter_class=raw,
+                       description="The 20 Hz loop: object pose (camera or ground truth) -> observation -> policy ->\n"
+                                   "mink IK -> joint targets; every unsafe state stops the robot. Logs, summary.json\n"
+                                   "and fig12.png go to --out.",
+                       epilog=RUN_EXAMPLES + EXITS)
     robot_args(r)
     add_checkpoint(r, default="scripted", scripted=True)
     r.add_argument("--calibration", help="calibration JSON (from 'calibrate')")
