@@ -102,7 +102,10 @@ def _load_object_spec(path: pathlib.Path) -> mujoco.MjSpec:
     try:
         return mujoco.MjSpec.from_file(str(path))
     except Exception as exc:  # mujoco raises ValueError with the parser's message
-        msg = first_line(exc)
+        text = str(exc).strip()
+        if "could not find decoder" in text:  # no .xml suffix: MuJoCo does not know how to read it
+            raise ObjectFileError(f"object file {path} is not an .xml file (MJCF); name it NAME.xml") from None
+        msg = "; ".join(line.strip().rstrip(":") for line in text.splitlines() if line.strip()) or first_line(exc)
         raise ObjectFileError(f"object file {path} is not valid MJCF: {msg}") from None
 
 

@@ -76,3 +76,17 @@ def test_ready_pose_is_the_panda_keyframe_and_inside_the_joint_limits():
     assert franka.READY_Q == tuple(m.key("ready").qpos[:7])
     assert franka.READY_Q == pytest.approx((0, -math.pi / 4, 0, -3 * math.pi / 4, 0, math.pi / 2, math.pi / 4))
     assert all(lo < q < hi for q, lo, hi in zip(franka.READY_Q, franka.FRANKA_Q_LOWER, franka.FRANKA_Q_UPPER))
+
+
+def test_a_file_that_is_not_xml_is_named_so(tmp_path):
+    f = tmp_path / "object.txt"
+    f.write_text("<mujoco/>")
+    with pytest.raises(ObjectFileError, match=r"is not an \.xml file \(MJCF\); name it NAME\.xml"):
+        build_scene(str(f))
+
+
+def test_an_mjcf_parse_error_keeps_the_parsers_detail(tmp_path):
+    f = tmp_path / "bad.xml"
+    f.write_text('<mujoco><worldbody><body name="object"><geom type="box" size="1 1"\n</worldbody></mujoco>')
+    with pytest.raises(ObjectFileError, match="not valid MJCF: XML parse error .*Line number"):
+        build_scene(str(f))
