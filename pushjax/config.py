@@ -295,8 +295,8 @@ class TrainConfig:
             raise ConfigError(f"--alpha-init must be > 0, got {self.sac.alpha_init}")
         if self.sac.weight_decay < 0:
             raise ConfigError(f"--weight-decay must be >= 0, got {self.sac.weight_decay}")
-        if self.sac.n_step < 1:
-            raise ConfigError(f"--n-step must be >= 1, got {self.sac.n_step}")
+        if not 1 <= self.sac.n_step <= self.env.task.max_steps:
+            raise ConfigError(f"--n-step must be in [1, --max-steps = {self.env.task.max_steps}], got {self.sac.n_step}")
         if not 0.0 <= self.sac.demo_fraction <= 1.0 or self.sac.demo_noise < 0 or self.sac.demo_steps < 0:
             raise ConfigError(f"--demo-fraction must be in [0, 1], --demo-noise and --demo-steps >= 0; got "
                               f"{self.sac.demo_fraction}, {self.sac.demo_noise}, {self.sac.demo_steps}")

@@ -267,6 +267,10 @@ def test_wrapper_keeps_the_true_last_observation_of_a_truncated_episode():
     (dict(algo="brax", save_replay_buffer=True), "--save-replay-buffer"),
     (dict(algo="sgd"), "unknown --algo"),
     (dict(sac=SACConfig(alpha_init=0.0)), "--alpha-init"),
+    (dict(sac=SACConfig(n_step=101)), r"--n-step must be in \[1, --max-steps = 100\]"),
+    (dict(sac=SACConfig(discount=1.5)), r"--discount and --tau must be in \(0, 1\]"),
+    (dict(sac=SACConfig(learning_rate=float("nan"))), "--learning-rate must be a finite number"),
+    (dict(sac=SACConfig(alpha=float("nan"))), "--alpha must be a finite number"),
     (dict(algo="brax", sac=SACConfig(demo_fraction=0.1)), "--algo brax has no --demo-fraction"),
     (dict(sac=SACConfig(demo_fraction=1.5)), "--demo-fraction must be in"),
 ])

@@ -97,7 +97,8 @@ def calibrate_sim(setup: SimSetup, n_poses: int = 12, seed: int = 0, settle_tick
             continue
         rec.add(ctrl.T_base_ee(robot.read_joints()), d.T_cam_tag)
     if len(rec) < 3:
-        raise CalibrationError(f"only {len(rec)} stations saw the hand tag; need >= 3")
+        raise CalibrationError(f"only {len(rec)} stations saw the hand tag; need >= 3: raise --poses "
+                               f"(now {n_poses})")
     return rec.calibrate()
 
 

@@ -159,7 +159,8 @@ def _read_state(path: pathlib.Path, what: str) -> dict:
     try:
         state = flax.serialization.msgpack_restore(path.read_bytes())
     except Exception as exc:  # truncated or foreign file
-        raise CheckpointError(f"checkpoint {path.parent}: {path.name} is corrupt ({type(exc).__name__})") from None
+        raise CheckpointError(f"checkpoint {path.parent}: {path.name} is corrupt ({type(exc).__name__}; a copy cut "
+                              "short?): copy it again, or use another checkpoint (RUN/best, RUN/last)") from None
     if not isinstance(state, dict):
         raise CheckpointError(f"checkpoint {path.parent}: {path.name} does not hold a state dict")
     return state
