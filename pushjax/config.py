@@ -175,8 +175,8 @@ class TaskConfig:
             if value is not None and not math.isfinite(value):
                 raise ConfigError(f"{name} must be a finite number, got {value}")
         for name in ("max_dxy_m", "max_dyaw_rad", "success_radius_m", "control_hz"):
-            if getattr(self, name) <= 0:
-                raise ConfigError(f"{name} must be > 0, got {getattr(self, name)}")
+            if not (math.isfinite(getattr(self, name)) and getattr(self, name) > 0):
+                raise ConfigError(f"{name} must be a finite number > 0, got {getattr(self, name)}")
         return self
 
 
@@ -291,13 +291,16 @@ class TrainConfig:
         if self.sac.batch_size > self.sac.replay_buffer_size:
             raise ConfigError(f"--batch-size ({self.sac.batch_size}) is larger than --buffer-size "
                               f"({self.sac.replay_buffer_size})")
-        if self.sac.alpha_init <= 0:
-            raise ConfigError(f"--alpha-init must be > 0, got {self.sac.alpha_init}")
-        if self.sac.weight_decay < 0:
-            raise ConfigError(f"--weight-decay must be >= 0, got {self.sac.weight_decay}")
+        if not (math.isfinite(self.sac.alpha_init) and self.sac.alpha_init > 0):
+            raise ConfigError(f"--alpha-init must be a finite number > 0, got {self.sac.alpha_init}")
+        if not (math.isfinite(self.sac.weight_decay) and self.sac.weight_decay >= 0):
+            raise ConfigError(f"--weight-decay must be a finite number >= 0, got {self.sac.weight_decay}")
+        if self.sac.target_entropy is not None and not math.isfinite(self.sac.target_entropy):
+            raise ConfigError(f"--target-entropy must be a finite number, got {self.sac.target_entropy}")
         if not 1 <= self.sac.n_step <= self.env.task.max_steps:
             raise ConfigError(f"--n-step must be in [1, --max-steps = {self.env.task.max_steps}], got {self.sac.n_step}")
-        if not 0.0 <= self.sac.demo_fraction <= 1.0 or self.sac.demo_noise < 0 or self.sac.demo_steps < 0:
+        if not (0.0 <= self.sac.demo_fraction <= 1.0 and math.isfinite(self.sac.demo_noise)
+                and self.sac.demo_noise >= 0 and self.sac.demo_steps >= 0):
             raise ConfigError(f"--demo-fraction must be in [0, 1], --demo-noise and --demo-steps >= 0; got "
                               f"{self.sac.demo_fraction}, {self.sac.demo_noise}, {self.sac.demo_steps}")
         if self.algo == "brax":

@@ -299,11 +299,25 @@ def generate(family_name: str, count: int, seed: int) -> list[Shape]:
     return out
 
 
+def _index(shapes: list[Shape]) -> dict:
+    """``shapes.json``'s content: each shape's kind and parameters by name."""
+    return {s.name: {"kind": s.kind, **s.params} for s in shapes}
+
+
+def _read_index(path: pathlib.Path):
+    """An existing ``shapes.json`` (None when it is not JSON), to compare with ``_index(shapes)``
+    through JSON: the same shapes, not only the same names (names repeat across seeds)."""
+    try:
+        return json.loads(path.read_text())
+    except ValueError:
+        return None
+
+
 def write(shapes: list[Shape], out: pathlib.Path) -> list[pathlib.Path]:
     """One ``NAME.xml`` per shape and ``shapes.json`` (kind and parameters) in ``out``."""
     out.mkdir(parents=True, exist_ok=True)
     files = {out / f"{s.name}.xml": s.xml for s in shapes}
-    files[out / "shapes.json"] = json.dumps({s.name: {"kind": s.kind, **s.params} for s in shapes}, indent=2)
+    files[out / "shapes.json"] = json.dumps(_index(shapes), indent=2)
     for path, text in files.items():  # atomic, and only when changed: parallel runs share the cache
         if not (path.is_file() and path.read_text() == text):
             atomic_write(path, text.encode())
@@ -350,8 +364,7 @@ def main(argv=None) -> int:
             raise ShapeFamilyError(f"--out {args.out} is a file; give a directory for the object files")
         shapes = generate(args.family, args.count, args.seed)
         index = args.out / "shapes.json"
-        if index.is_file() and not args.overwrite and \
-                set(json.loads(index.read_text() or "{}")) != {s.name for s in shapes}:
+        if index.is_file() and not args.overwrite and _read_index(index) != json.loads(json.dumps(_index(shapes))):
             raise ShapeFamilyError(f"--out {args.out} holds other shapes (its shapes.json); pass --overwrite or "
                                    "another --out")
         paths = write(shapes, args.out)

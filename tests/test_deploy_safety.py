@@ -475,7 +475,8 @@ def test_cli_franka_refuses_a_calibration_from_another_camera(tmp_path, capsys):
     (tmp_path / "tags.json").write_text(json.dumps([{"tag_id": 0, "size_m": 0.03, "T_tag_object": np.eye(4).tolist(),
                                                      "center_height_m": 0.04}]))
     out = tmp_path / "run"
-    rc = deploy_cli.main(["run", "--robot", "franka", "--calibration", str(calib), "--intrinsics",
+    rc = deploy_cli.main(["run", "--robot", "franka", "--velocity-scale", "0.5",
+                          "--calibration", str(calib), "--intrinsics",
                       str(tmp_path / "intr.json"), "--object-tags", str(tmp_path / "tags.json"),
                       "--camera", "/dev/does-not-exist", "--out", str(out)])
     err = capsys.readouterr().err.strip()
@@ -500,8 +501,10 @@ def _refused(capsys, argv, monkeypatch, expect: str):
     and no simulated robot was made."""
     opened = []
     monkeypatch.setattr(deploy_cli, "make_sim_setup", lambda *a, **k: opened.append(1))
-    with pytest.raises(SystemExit) if expect.startswith("argument") else contextlib.nullcontext():
+    with pytest.raises(SystemExit) if expect.startswith("argument") else contextlib.nullcontext() as exited:
         assert deploy_cli.main(argv) == deploy.EXIT_ERROR
+    if exited is not None:
+        assert exited.value.code == deploy.EXIT_ERROR
     err = capsys.readouterr().err.strip()
     assert expect in err and len(err.splitlines()) == 1, err
     assert not opened
@@ -550,4 +553,11 @@ def test_cli_bad_object_file_fails_before_the_log(tmp_path, capsys, monkeypatch)
 def test_cli_bad_option_values(tmp_path, capsys, monkeypatch, argv, expect):
     _refused(capsys, ["run", "--perception", "truth", "--fast", "--out", str(tmp_path / "o"), *argv],
              monkeypatch, expect)
+    assert not (tmp_path / "o").exists()
+
+
+def test_cli_franka_needs_an_explicit_velocity_scale(tmp_path, capsys):
+    rc = deploy_cli.main(["run", "--robot", "franka", "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err.strip()
+    assert rc == deploy.EXIT_ERROR and "--robot franka needs --velocity-scale" in err and len(err.splitlines()) == 1
     assert not (tmp_path / "o").exists()

@@ -342,7 +342,8 @@ def test_franka_cli_without_franky(tmp_path, capsys, franka_files):
     import importlib.util
     if importlib.util.find_spec("franky") is not None:
         pytest.skip("franky installed")
-    rc = deploy_cli.main(["run", "--robot", "franka", *franka_files(), "--camera", "/dev/does-not-exist",
+    rc = deploy_cli.main(["run", "--robot", "franka", "--velocity-scale", "0.5",
+                          *franka_files(), "--camera", "/dev/does-not-exist",
                           "--out", str(tmp_path / "o")])
     err = capsys.readouterr().err
     assert rc == 2 and ("no camera" in err or "pip install pushjax[franka]" in err)

@@ -175,6 +175,11 @@ def test_another_set_of_shapes_in_out_is_kept_without_overwrite(capsys, tmp_path
     err = capsys.readouterr().err.strip()
     assert "holds other shapes" in err and (tmp_path / "shapes.json").read_text() == index
     assert shapes.main(["--count", "3", "--no-check", "--out", str(tmp_path), "--overwrite"]) == 0
+    capsys.readouterr()
+    assert shapes.main(["--count", "3", "--seed", "2", "--no-check", "--out", str(tmp_path)]) == 2  # same names
+    assert "holds other shapes" in capsys.readouterr().err
+    (tmp_path / "shapes.json").write_text("[1, 2]")                                   # not an index at all
+    assert shapes.main(["--count", "3", "--no-check", "--out", str(tmp_path)]) == 2
 
 
 def test_an_out_that_is_a_file_is_a_one_line_error(capsys, tmp_path):

@@ -73,7 +73,8 @@ def test_target_tag_needs_the_camera_in_sim(tmp_path, capsys):
 
 
 def test_target_and_target_tag_together_are_refused_on_the_robot(tmp_path, capsys):
-    rc = deploy_cli.main(["run", "--robot", "franka", "--target", "0.5", "-0.1", "--target-tag", "6",
+    rc = deploy_cli.main(["run", "--robot", "franka", "--velocity-scale", "0.5",
+                          "--target", "0.5", "-0.1", "--target-tag", "6",
                           "--calibration", str(tmp_path / "c.json"), "--out", str(tmp_path / "o")])
     err = capsys.readouterr().err.strip()
     assert rc == 2 and "not both" in err and len(err.splitlines()) == 1
@@ -118,7 +119,8 @@ def test_a_bad_object_file_is_not_blamed_on_the_target_tag(tmp_path, capsys):
 
 
 def test_a_target_tag_id_shared_with_an_object_tag_is_refused_on_the_robot(tmp_path, capsys, franka_files):
-    rc = deploy_cli.main(["run", "--robot", "franka", *franka_files(object_tag_id=6), "--target-tag", "6",
+    rc = deploy_cli.main(["run", "--robot", "franka", "--velocity-scale", "0.5",
+                          *franka_files(object_tag_id=6), "--target-tag", "6",
                           "--out", str(tmp_path / "o")])
     err = capsys.readouterr().err.strip()
     errors = [line for line in err.splitlines() if line.startswith("error:")]  # (after a calibration warning)

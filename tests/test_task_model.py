@@ -67,3 +67,6 @@ def test_the_robot_cli_renders_only_for_the_simulated_camera():
     assert not renders(["--help"]) and not renders(["run", "--help"])
     assert not renders(["run", "--perception", "truth"]) and not renders(["run", "--perception=truth"])
     assert not renders(["run", "--robot", "franka"]) and not renders(["calibrate", "--robot", "franka"])
+    assert not renders(["run", "--robot=franka"]) and not renders(["calibrate", "--robot=franka"])
+    assert renders(["run", "--perception", "truth", "--perception", "camera"])   # argparse keeps the last
+    assert not renders([]) and renders(["run", "--out", "calibrate"])

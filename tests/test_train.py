@@ -366,3 +366,17 @@ def test_a_run_directory_in_use_is_refused(tmp_path):
         lock_run_dir(tmp_path)
     held.close()
     lock_run_dir(tmp_path).close()      # free again once the holder is gone
+
+
+def test_a_filesystem_without_locks_trains_unlocked(tmp_path, monkeypatch, capsys):
+    """NFS without lockd / Lustre without flock answer ENOLCK: that is no other trainer."""
+    import errno
+    import fcntl
+
+    from pushjax.training.sac import lock_run_dir
+
+    def no_locks(*a):
+        raise OSError(errno.ENOLCK, "No locks available")
+    monkeypatch.setattr(fcntl, "flock", no_locks)
+    assert lock_run_dir(tmp_path) is None
+    assert "training without the lock" in capsys.readouterr().err

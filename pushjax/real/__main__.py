@@ -6,19 +6,26 @@ need no rendering."""
 import sys
 
 
+def _last_value(argv: list[str], option: str) -> str | None:
+    """The value of the last ``option VALUE`` / ``option=VALUE`` in ``argv`` (argparse keeps the last)."""
+    value = None
+    for i, a in enumerate(argv):
+        if a == option and i + 1 < len(argv):
+            value = argv[i + 1]
+        elif a.startswith(option + "="):
+            value = a.split("=", 1)[1]
+    return value
+
+
 def renders(argv: list[str]) -> bool:
-    """Whether the command line would render with MuJoCo's simulated camera (a cheap look at
-    ``argv``; the parser proper runs afterwards)."""
-    if any(a in ("-h", "--help") for a in argv):
+    """Whether the command line would render with MuJoCo's simulated camera: ``calibrate`` or
+    ``run`` (camera perception, the default) on the simulated robot. A cheap look at ``argv``
+    (the parser proper, which imports MuJoCo, runs afterwards); the subcommand comes first."""
+    if not argv or argv[0] not in ("run", "calibrate") or any(a in ("-h", "--help") for a in argv):
         return False
-    if "calibrate" in argv:
-        return "--robot" not in argv or argv[argv.index("--robot") + 1:argv.index("--robot") + 2] != ["franka"]
-    if "--robot" in argv and argv[argv.index("--robot") + 1:argv.index("--robot") + 2] == ["franka"]:
-        return False  # a real camera
-    if "--perception" in argv:
-        return argv[argv.index("--perception") + 1:argv.index("--perception") + 2] != ["truth"]
-    return any(a.startswith("--perception=") and a != "--perception=truth" for a in argv) or \
-        not any(a.startswith("--perception=") for a in argv)
+    if _last_value(argv, "--robot") == "franka":  # a real camera
+        return False
+    return argv[0] == "calibrate" or _last_value(argv, "--perception") != "truth"
 
 
 def main(argv=None) -> int:
@@ -29,7 +36,8 @@ def main(argv=None) -> int:
         try:
             choose_gl_backend(needed_by="the simulated camera (calibrate, run --perception camera)")
         except VideoError as exc:
-            print(f"error: {exc}; or run with --perception truth", file=sys.stderr)
+            hint = "; or run with --perception truth" if args[0] == "run" else ""
+            print(f"error: {exc}{hint}", file=sys.stderr)
             return 2
     from pushjax.real.cli import main as deploy_main
 

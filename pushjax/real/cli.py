@@ -145,9 +145,10 @@ def _parser() -> argparse.ArgumentParser:
                         help="sim: command latency, control ticks (default 0)")
         sp.add_argument("--joint-noise", type=finite_nonneg_float, default=0.0,
                         help="sim: joint reading noise std, rad (default 0)")
-        sp.add_argument("--velocity-scale", type=unit_fraction, default=1.0,
-                        help="joint velocity cap, fraction of Franka's, in (0, 1] (default 1: what the policy was "
-                             "trained with; lower moves less far per tick than the policy asks)")
+        sp.add_argument("--velocity-scale", type=unit_fraction, default=None,
+                        help="joint velocity cap and franky dynamics factor, fraction of Franka's, in (0, 1]: 1 is "
+                             "what the policy was trained with, lower moves less far per tick than it asks "
+                             "(sim default 1; required with --robot franka: start low, e.g. 0.3, on a new setup)")
         sp.add_argument("--camera", default="0", help="franka: cv2.VideoCapture index or URL (default 0)")
         sp.add_argument("--intrinsics", help="franka: camera intrinsics JSON")
 
@@ -558,6 +559,12 @@ def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     if args.object is None and args.robot == "sim":
         args.object = "block"
+    if args.velocity_scale is None:
+        if args.robot == "franka" and args.command == "run":
+            print("error: --robot franka needs --velocity-scale S in (0, 1]: 1 moves as the policy was trained, "
+                  "lower is slower than it asks; start low (e.g. 0.3) on a new setup", file=sys.stderr)
+            return EXIT_ERROR
+        args.velocity_scale = 1.0
     from pushjax.real.controller import ControllerError
     from pushjax.real.handeye import CalibrationError
     from pushjax.real.perception import PerceptionError

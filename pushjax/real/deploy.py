@@ -29,8 +29,9 @@ class FixedRateClock:
 
     ``realtime=False`` makes a virtual clock: ``wait`` advances time by one period without
     sleeping (faster than real time, for simulation and tests). A tick that overruns its
-    deadline is counted in ``overruns`` and the clock skips to the next future deadline
-    (it never bunches ticks together to catch up).
+    deadline is counted in ``overruns``; the next tick starts at once with the next future
+    grid point as its deadline (so it may be short), and missed grid points are skipped, not
+    caught up with a burst of ticks.
     """
 
     def __init__(self, period_s: float, realtime: bool = True, now=time.monotonic, sleep=time.sleep):

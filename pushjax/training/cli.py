@@ -245,6 +245,9 @@ def resumed_config(run_dir: pathlib.Path):
     if not run_dir.is_dir():
         raise ConfigError(f"--resume {run_dir}: no such run directory")
     if not (run_dir / "last").is_dir():
+        if (run_dir / "metrics.jsonl").is_file():
+            raise ConfigError(f"--resume {run_dir}: the run stopped before its first checkpoint; nothing to "
+                              "resume (start again with another --out)")
         raise ConfigError(f"--resume {run_dir}: not a training run directory (no last/ checkpoint in it)")
     try:
         meta = ckpt.read_meta(run_dir / "last")
@@ -285,12 +288,12 @@ def run_config(args):
         warm_start.check(cfg, cfg.init_from)
     if args.print_config:
         return cfg, out
-    _check_out(out)
     if (out / "last").exists():
         raise ConfigError(f"{out} already holds a run; use --resume {out} or another --out")
     if (out / "metrics.jsonl").exists():  # killed before its first checkpoint: nothing to resume
         raise ConfigError(f"{out} holds the log of a run that stopped before its first checkpoint; "
                           f"use another --out (or delete {out})")
+    _check_out(out)
     return cfg, out
 
 
@@ -395,12 +398,21 @@ def main(argv=None, on_run_dir: Callable[[pathlib.Path], None] | None = None) ->
         result = _train(args, cfg, out)
     except (ConfigError, ObjectFileError, ckpt.CheckpointError, PushjaxError) as exc:
         print(f"error: {exc}", file=sys.stderr)
-        _remove_if_empty_run(out if "created" in locals() and created else None)
+        from pushjax.training.sac import RunDirInUse  # noqa: PLC0415
+
+        if not isinstance(exc, RunDirInUse):  # never the directory another process trains into
+            _remove_if_empty_run(out if "created" in locals() and created else None)
         return EXIT_USAGE
-    except OSError as exc:  # the run directory or a file in it cannot be written
-        where = f": {exc.filename}" if exc.filename else ""
-        print(f"error: cannot write the run{where}: {exc.strerror or exc}; choose another --out", file=sys.stderr)
-        _remove_if_empty_run(out if "created" in locals() and created else None)
+    except OSError as exc:  # a file that cannot be written: the run directory's, or another
+        in_run = out is not None and exc.filename is not None and \
+            pathlib.Path(str(exc.filename)).resolve().is_relative_to(out.resolve())
+        if in_run:
+            print(f"error: cannot write the run: {exc.filename}: {exc.strerror or exc}; choose another --out",
+                  file=sys.stderr)
+            _remove_if_empty_run(out if "created" in locals() and created else None)
+        else:
+            where = f" {exc.filename}:" if exc.filename else ""
+            print(f"error:{where} {exc.strerror or exc}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
         print(f"\n{interrupt_message(out)}", file=sys.stderr)

@@ -23,6 +23,7 @@ from __future__ import annotations
 import json
 import os
 import pathlib
+import sys
 from dataclasses import dataclass
 
 import jax
@@ -103,11 +104,16 @@ class EpochSink:
 RUN_LOCK = ".lock"  # in the run directory: held (flock) by the process training into it
 
 
+class RunDirInUse(ConfigError):
+    """Another process trains into this run directory (which must then be left alone)."""
+
+
 def lock_run_dir(run_dir: pathlib.Path):
     """An exclusive lock on ``run_dir`` for this process (released when the returned file is
-    closed or the process ends, however it ends); ConfigError, naming the holder's pid, when
+    closed or the process ends, however it ends); RunDirInUse, naming the holder's pid, when
     another process trains there (a --resume of a run still training, two runs with one --out:
-    their checkpoints and metrics.jsonl would interleave). None where flock does not exist."""
+    their checkpoints and metrics.jsonl would interleave). None where there is no flock, or
+    the filesystem does not lock (NFS without lockd, Lustre without flock): a warning, no lock."""
     try:
         import fcntl  # noqa: PLC0415
     except ImportError:  # not POSIX
@@ -115,12 +121,17 @@ def lock_run_dir(run_dir: pathlib.Path):
     f = open(run_dir / RUN_LOCK, "a+")
     try:
         fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except OSError:
+    except BlockingIOError:
         f.seek(0)
         pid = f.read().strip()
         f.close()
-        raise ConfigError(f"{run_dir} is in use by another training process{f' (pid {pid})' if pid else ''}: "
+        raise RunDirInUse(f"{run_dir} is in use by another training process{f' (pid {pid})' if pid else ''}: "
                           "wait for it to finish or stop it first") from None
+    except OSError as exc:
+        f.close()
+        print(f"warning: cannot lock {run_dir} ({exc.strerror or exc}); training without the lock",
+              file=sys.stderr)
+        return None
     f.seek(0)
     f.truncate()
     f.write(f"{os.getpid()}\n")
@@ -135,7 +146,8 @@ def train(cfg: TrainConfig, run_dir: str | pathlib.Path, *, resume_dir: str | pa
     cfg = cfg.validate()
     run_dir = pathlib.Path(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
-    lock = lock_run_dir(run_dir)  # noqa: F841 (held until train returns)
+    # Held until train returns; one lock per run: the processes of a multi-process run share it.
+    lock = lock_run_dir(run_dir) if jax.process_index() == 0 else None  # noqa: F841
     resume = resume_point(pathlib.Path(resume_dir)) if resume_dir is not None else None
     warm = None  # --init-from: which checkpoint, what carries over (recorded in config.json)
     if resume is None and cfg.init_from is not None:
