@@ -191,3 +191,20 @@ def test_planar_estimate_removes_lens_distortion(k1):
     pose = est.estimate(np.zeros((480, 640), np.uint8), 0.0)
     assert np.linalg.norm(pose.xy - [x, y]) < 2e-4
     assert abs(pose.yaw - yaw) < 2e-3
+
+
+@pytest.mark.parametrize("tags, expect", [
+    ([{"tag_id": 1, "size_m": 0.03, "T_tag_object": (2 * np.eye(4)).tolist(), "center_height_m": 0.04}],
+     "T_tag_object"),                                                     # not rigid
+    ([{"tag_id": 1, "size_m": 0.03, "T_tag_object": np.eye(4).tolist()}] * 2, "tag id 1 twice"),
+    ([{"tag_id": 1, "size_m": 0.0, "T_tag_object": np.eye(4).tolist()}], "size_m > 0"),
+    ([], "lists no tags"),
+])
+def test_object_tag_file_is_checked(tmp_path, tags, expect):
+    import json
+
+    from pushjax.real.pose_source import load_object_tags
+    f = tmp_path / "tags.json"
+    f.write_text(json.dumps(tags))
+    with pytest.raises(PerceptionError, match=expect):
+        load_object_tags(f)

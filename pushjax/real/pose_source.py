@@ -64,15 +64,29 @@ class ObjectTag:
 
 def load_object_tags(path: str | pathlib.Path) -> list[ObjectTag]:
     """Read a JSON list of ``{"tag_id", "size_m", "T_tag_object" (4x4), "center_height_m"}``."""
+    from pushjax.real.handeye import CalibrationError, _check_T  # noqa: PLC0415
+
     path = pathlib.Path(path)
     try:
         data = json.loads(path.read_text())
-        return [ObjectTag(int(t["tag_id"]), float(t["size_m"]), np.asarray(t["T_tag_object"], float).reshape(4, 4),
+        tags = [ObjectTag(int(t["tag_id"]), float(t["size_m"]), _check_T(t["T_tag_object"], f"tag {t['tag_id']}'s "
+                                                                          "T_tag_object"),
                           None if t.get("center_height_m") is None else float(t["center_height_m"])) for t in data]
     except FileNotFoundError:
         raise PerceptionError(f"object tag file not found: {path}") from None
-    except (OSError, ValueError, KeyError, TypeError) as exc:
+    except (OSError, ValueError, KeyError, TypeError, CalibrationError) as exc:
         raise PerceptionError(f"object tag file {path} is malformed: {exc}") from None
+    ids = [t.tag_id for t in tags]
+    if not tags:
+        raise PerceptionError(f"object tag file {path} lists no tags")
+    if len(set(ids)) != len(ids):
+        raise PerceptionError(f"object tag file {path} lists tag id {max(ids, key=ids.count)} twice")
+    for t in tags:
+        if not (np.isfinite(t.size_m) and t.size_m > 0) or (t.center_height_m is not None
+                                                             and not np.isfinite(t.center_height_m)):
+            raise PerceptionError(f"object tag file {path}: tag {t.tag_id} needs size_m > 0 and a finite "
+                                  "center_height_m")
+    return tags
 
 
 class TagPoseEstimator:
