@@ -63,13 +63,18 @@ def add_object(group, *, what: str, default: str = "block") -> None:
 SEED_MAX = 2**32 - 1  # numpy's and JAX's seeds are unsigned 32-bit words
 
 
+def _parsed(text: str, convert, what: str):
+    """``convert(text)``, or the argparse error "expected WHAT, not 'TEXT'"."""
+    try:
+        return convert(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected {what}, not {text!r}") from None
+
+
 def seed_int(text: str) -> int:
     """argparse type of a seed: a whole number in [0, SEED_MAX] (numpy refuses negatives, JAX
     overflows past 32 bits; both with a traceback)."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, not {text!r}") from None
+    value = _parsed(text, int, "a whole number")
     if not 0 <= value <= SEED_MAX:
         raise argparse.ArgumentTypeError(f"must be in [0, {SEED_MAX}], got {value}")
     return value
@@ -77,10 +82,7 @@ def seed_int(text: str) -> int:
 
 def _whole(text: str) -> int:
     """A whole number from ``text`` ("64", "1e3"; not "0.5", "inf" or "abc")."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, not {text!r}") from None
+    value = _parsed(text, float, "a whole number")
     if not (math.isfinite(value) and value.is_integer()):
         raise argparse.ArgumentTypeError(f"expected a whole number, not {text!r}")
     return int(value)
@@ -120,10 +122,7 @@ def unit_fraction(text: str) -> float:
 
 def finite_nonneg_float(text: str) -> float:
     """argparse type of a finite number >= 0 (a noise std, a tolerance)."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, not {text!r}") from None
+    value = _parsed(text, float, "a number")
     if not (math.isfinite(value) and value >= 0):
         raise argparse.ArgumentTypeError(f"must be a finite number >= 0, got {text}")
     return value
