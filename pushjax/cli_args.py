@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import pathlib
 import sys
 
@@ -136,6 +137,26 @@ def add_seed(group, *, what: str, default: int = 0) -> None:
 def add_out(group, *, what: str, default=None, required: bool = False) -> None:
     """``--out DIR|FILE``, a pathlib.Path; ``what`` says what is written and the default."""
     group.add_argument("--out", type=pathlib.Path, default=default, required=required, metavar="PATH", help=what)
+
+
+def writable_file(path, option: str, overwrite: bool = False, suffixes: tuple[str, ...] = ()) -> pathlib.Path:
+    """The output file ``path`` of ``option``, checked before a long job (its result would be
+    lost at the end): a file name (ending in one of ``suffixes`` if given) in a writable
+    directory, created if missing; an existing file only with ``overwrite``. UsageError otherwise."""
+    p = pathlib.Path(path)
+    if p.is_dir():
+        raise UsageError(f"{option} {p} is a directory; give a file name")
+    if suffixes and p.suffix.lower() not in suffixes:
+        raise UsageError(f"{option} {p}: the file name must end in {' or '.join(suffixes)}")
+    if p.exists() and not overwrite:
+        raise UsageError(f"{option} {p} exists; pass --overwrite to replace it, or give another name")
+    parent = p.parent if str(p.parent) else pathlib.Path(".")
+    if parent.exists() and not parent.is_dir():
+        raise UsageError(f"{option} {p}: {parent} is not a directory")
+    parent.mkdir(parents=True, exist_ok=True)
+    if not os.access(parent, os.W_OK):
+        raise UsageError(f"{option} {p}: directory {parent} is not writable")
+    return p
 
 
 # --- Checkpoints named on the command line ------------------------------------------------

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 from pushjax.atomic import atomic_write_json
 from pushjax.cli_args import (EXIT_INTERRUPTED, EXIT_USAGE, RUN_SUBDIRS, Parser, UsageError, add_checkpoint,
-                              add_out, add_seed, resolve_checkpoint)
+                              add_out, add_seed, resolve_checkpoint, writable_file)
 from pushjax.config import BUILTIN_OBJECTS, TRAINING_OBJECT, UNSEEN_OBJECTS
 from pushjax.errors import first_line
 
@@ -230,26 +230,6 @@ def _env_config(obj: ObjectSpec, task, randomize_physics: bool, mass_range=None,
     return EnvConfig(object_name=obj.name, object_xml=obj.xml, task=task, randomization=rand)
 
 
-def _writable_file(path: str, what: str, overwrite: bool = False, suffixes: tuple[str, ...] = ()) -> pathlib.Path:
-    """``path`` checked before the evaluation runs (its result would be lost at the end): a file
-    name (of one of ``suffixes`` if given) in a writable directory, created if missing; an
-    existing file only with ``overwrite``."""
-    p = pathlib.Path(path)
-    if p.is_dir():
-        raise UsageError(f"{what} {p} is a directory; give a file name")
-    if suffixes and p.suffix.lower() not in suffixes:
-        raise UsageError(f"{what} {p}: the file name must end in {' or '.join(suffixes)}")
-    if p.exists() and not overwrite:
-        raise UsageError(f"{what} {p} exists; pass --overwrite to replace it, or give another name")
-    parent = p.parent if str(p.parent) else pathlib.Path(".")
-    if parent.exists() and not parent.is_dir():
-        raise UsageError(f"{what} {p}: {parent} is not a directory")
-    parent.mkdir(parents=True, exist_ok=True)
-    if not os.access(parent, os.W_OK):
-        raise UsageError(f"{what} {p}: directory {parent} is not writable")
-    return p
-
-
 # --- the run --------------------------------------------------------------------------------
 
 def run(args) -> int:
@@ -259,8 +239,8 @@ def run(args) -> int:
         raise UsageError(f"--episodes must be >= 1, got {args.episodes}")
     if args.video and args.video_episodes < 1:
         raise UsageError(f"--video-episodes must be >= 1, got {args.video_episodes}")
-    json_path = _writable_file(args.json, "--json", args.overwrite) if args.json else None
-    video_path = _writable_file(args.video, "--video", args.overwrite, (".mp4", ".gif")) if args.video else None
+    json_path = writable_file(args.json, "--json", args.overwrite) if args.json else None
+    video_path = writable_file(args.video, "--video", args.overwrite, (".mp4", ".gif")) if args.video else None
     if not args.no_figures and args.out is not None:
         if args.out.exists() and not args.out.is_dir():
             raise UsageError(f"--out {args.out} is a file; give a directory for the figures")

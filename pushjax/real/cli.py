@@ -67,7 +67,8 @@ from typing import Callable
 import numpy as np
 
 from pushjax.cli_args import (Parser, UsageError, add_checkpoint, add_out, add_seed, finite_nonneg_float, nonneg_int,
-                              positive_float, positive_int, resolve_checkpoint, seed_int, unit_fraction)
+                              positive_float, positive_int, resolve_checkpoint, seed_int, unit_fraction,
+                              writable_file)
 from pushjax.config import BUILTIN_OBJECTS, TaskConfig
 from pushjax.errors import PushjaxError, first_line
 from pushjax.real.tags import TAG_THICKNESS_M as TARGET_TAG_THICKNESS_M
@@ -273,19 +274,6 @@ def check_calibration_camera(path: str | os.PathLike, intr) -> bool:
 
 # -- calibrate ------------------------------------------------------------------------------
 
-def _check_writable_file(path: pathlib.Path, what: str) -> None:
-    """CliError unless ``path`` can be written as a file (checked before a long job, whose
-    result would otherwise be lost at the end)."""
-    path = pathlib.Path(path)
-    if path.is_dir():
-        raise CliError(f"--out {path} is a directory: give the {what} file's name, e.g. {path / 'calib.json'}")
-    parent = path.parent if str(path.parent) else pathlib.Path(".")
-    if parent.exists() and not parent.is_dir():
-        raise CliError(f"--out {path}: {parent} is not a directory")
-    if parent.is_dir() and not os.access(parent, os.W_OK):
-        raise CliError(f"--out {path}: {parent} is not writable; choose another --out")
-
-
 def _open_log(out: pathlib.Path) -> RunLog:
     """The run's log directory, or a one-line CliError (a file there, no permission, ...)."""
     if pathlib.Path(out).exists() and not pathlib.Path(out).is_dir():
@@ -302,9 +290,7 @@ def _calibrate(args) -> int:
     if args.robot == "franka":
         raise CliError("calibrate --robot franka is not implemented: record pairs with "
                        "pushjax.real.handeye.record_pairs and your camera, then calibrate_eye_to_hand")
-    _check_writable_file(args.out, "calibration")
-    if pathlib.Path(args.out).exists() and not args.overwrite:
-        raise CliError(f"{args.out} already holds a calibration; pass --overwrite or another --out")
+    writable_file(args.out, "--out", args.overwrite)  # before calibrating, whose result it would lose
     setup = make_sim_setup(args.object, latency_ticks=args.latency_ticks, joint_noise_std=args.joint_noise,
                            seed=args.seed, velocity_scale=args.velocity_scale, robot_xml=robot_xml)
     try:

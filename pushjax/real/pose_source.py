@@ -69,9 +69,11 @@ def load_object_tags(path: str | pathlib.Path) -> list[ObjectTag]:
     path = pathlib.Path(path)
     try:
         data = json.loads(path.read_text())
-        tags = [ObjectTag(int(t["tag_id"]), float(t["size_m"]), _check_T(t["T_tag_object"], f"tag {t['tag_id']}'s "
-                                                                          "T_tag_object"),
-                          None if t.get("center_height_m") is None else float(t["center_height_m"])) for t in data]
+        tags = []
+        for t in data:
+            T = _check_T(t["T_tag_object"], f"tag {t['tag_id']}'s T_tag_object")  # rigid, or CalibrationError
+            height = None if t.get("center_height_m") is None else float(t["center_height_m"])
+            tags.append(ObjectTag(int(t["tag_id"]), float(t["size_m"]), T, height))
     except FileNotFoundError:
         raise PerceptionError(f"object tag file not found: {path}") from None
     except (OSError, ValueError, KeyError, TypeError, CalibrationError) as exc:
