@@ -112,6 +112,15 @@ def _warn(message: str) -> None:
     print(f"warning: {message}", file=sys.stderr)
 
 
+def _check_target(xy, task: TaskConfig, checkpoint: str) -> None:
+    """A target (m, base frame) inside the workspace and, for a learned policy, one it was trained
+    for (a fixed-target policy refuses others; a goal-conditioned one warns outside its training
+    targets). The scripted pusher reads any target."""
+    validate_target(xy, task)
+    if checkpoint != "scripted":
+        check_target_for_policy(xy, task, warn=_warn)
+
+
 def _task_and_policy(checkpoint: str):
     """(task, policy, the object yaws its training episodes started from (rad) or None)."""
     from pushjax.policy import load_policy
@@ -363,9 +372,7 @@ def _locate_target(camera, calib, args, task: TaskConfig, tag_thickness_m: float
     from pushjax.real.pose_source import locate_target_tag
     xy = locate_target_tag(camera, calib.T_base_cam, args.target_tag, args.target_tag_size,
                            tag_thickness_m=tag_thickness_m)
-    validate_target(xy, task)
-    if args.checkpoint != "scripted":
-        check_target_for_policy(xy, task, warn=_warn)
+    _check_target(xy, task, args.checkpoint)
     print(f"target from tag {args.target_tag}: ({xy[0]:.3f}, {xy[1]:.3f}) m", file=sys.stderr)
     return float(xy[0]), float(xy[1])
 
@@ -455,9 +462,7 @@ def _check_run_inputs(args) -> _RunInputs:
     from pushjax.real.handeye import HandEyeCalibration
     task, policy, trained_yaws = _task_and_policy(args.checkpoint)
     if args.target is not None:
-        validate_target(args.target, task)
-        if args.checkpoint != "scripted":  # the scripted pusher reads any target
-            check_target_for_policy(args.target, task, warn=_warn)
+        _check_target(args.target, task, args.checkpoint)
     if args.target_tag is not None and args.checkpoint != "scripted" and not task.randomize_target:
         raise CliError("--target-tag moves the target, but this policy was trained for one fixed target "
                        f"({task.target_xy_m[0]:.3f}, {task.target_xy_m[1]:.3f}) m and does not observe it: use a "
@@ -479,7 +484,7 @@ def _check_run_inputs(args) -> _RunInputs:
         build_scene(args.object)
     safety = SafetyConfig(workspace_x_m=task.ee_x_range_m, workspace_y_m=task.ee_y_range_m,
                           pose_timeout_s=args.pose_timeout, max_lost_frames=args.max_lost_frames,
-                          velocity_scale=args.velocity_scale, joint_limit_margin_rad=args.joint_limit_margin)
+                          joint_limit_margin_rad=args.joint_limit_margin)
     cfg = RunConfig(max_ticks=args.max_ticks, target_xy=tuple(args.target) if args.target else None, safety=safety,
                     trained_yaw_range_rad=trained_yaws, object_footprint_xy=_object_footprint(args.object, task))
     validate_run_config(cfg, task)

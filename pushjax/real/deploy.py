@@ -90,7 +90,7 @@ class SafetyConfig:
     workspace_margin_m: float = 0.05                    # measured pusher may exceed the box by this
     pose_timeout_s: float = 0.25                        # 5 ticks at 20 Hz
     max_lost_frames: int = 3                            # consecutive frames without a tag
-    velocity_scale: float = 1.0                         # fraction of Franka's joint velocity limits
+    # (the joint velocity cap is ControllerConfig.velocity_scale: the controller applies it)
     joint_limit_margin_rad: float = JOINT_LIMIT_MARGIN_RAD
     frozen_pose_ticks: int = FROZEN_POSE_TICKS
     frozen_contact_d1_m: float = FROZEN_CONTACT_D1_M
