@@ -254,6 +254,10 @@ class TrainConfig:
     # and Ctrl-C are seen between calls); evaluations run ceil(max_steps / this) calls.
     steps_per_call: int = 20
     save_replay_buffer: bool = False         # pushjax learner: RUN/last also holds the buffer
+    # RUN/epochs/NNN/: every evaluated epoch's policy (policy-only, ~0.1 MB each), so that a
+    # checkpoint can be chosen on held-out shapes afterwards (eval.py --compare RUN/epochs/*):
+    # the training family's own success ranks checkpoints poorly (BENCHMARKS.md, issue 17).
+    keep_epochs: bool = False
     # pushjax learner: a checkpoint directory whose networks this run starts from (fine-tuning;
     # pushjax.training.warm_start says what carries over); None: fresh networks.
     init_from: str | None = None

@@ -27,7 +27,7 @@ def saved_learner_state(checkpoint_dir):
 def fixed_run(tmp_path_factory):
     from pushjax.training import sac
     d = tmp_path_factory.mktemp("fixed")
-    res = sac.train(tiny(0.2, 120, save_replay_buffer=True), d, quiet=True)
+    res = sac.train(tiny(0.2, 120, save_replay_buffer=True, keep_epochs=True), d, quiet=True)
     return d, res
 
 
@@ -40,6 +40,20 @@ def test_smoke_run_writes_a_loadable_checkpoint(fixed_run):
     pol = load_policy(d / "final", TINY_TASK)
     a = pol.act(np.zeros(7, np.float32))
     assert a.shape == (3,) and np.all(np.abs(a) <= 1.0)
+
+
+def test_keep_epochs_keeps_each_evaluated_policy(fixed_run):
+    from pushjax.policy import load_policy
+    from pushjax.training import checkpoint as ckpt
+    d, res = fixed_run
+    kept = sorted(p.name for p in (d / "epochs").iterdir())
+    assert kept == [f"{r['epoch']:03d}" for r in res.records]  # the evaluation before training too
+    for r in res.records:
+        meta = ckpt.read_meta(d / "epochs" / f"{r['epoch']:03d}")
+        assert meta["env_steps"] == r["env_steps"] and meta["success_rate"] == r["success_rate"]
+    assert not (d / "epochs" / kept[-1] / ckpt.LEARNER).exists()  # policy-only
+    last = load_policy(d / "epochs" / kept[-1], TINY_TASK).act(np.ones(7, np.float32))
+    np.testing.assert_array_equal(last, load_policy(d / "last", TINY_TASK).act(np.ones(7, np.float32)))
 
 
 def test_first_metrics_row_breaks_the_startup_down(fixed_run):

@@ -125,6 +125,9 @@ def parser() -> argparse.ArgumentParser:
                    help="vectorized env steps per call of the compiled program (pushjax learner; 20)")
     g.add_argument("--save-replay-buffer", action="store_true", default=None,
                    help="keep the replay buffer in RUN/last, so --resume continues with it (pushjax learner)")
+    g.add_argument("--keep-epochs", action="store_true", default=None,
+                   help="also keep every epoch's policy in RUN/epochs/NNN/, to choose one on held-out "
+                        "shapes afterwards: eval.py --compare RUN/epochs/* --object-xml ...")
     t = p.add_argument_group("task choices (the paper is silent; see README)")
     t.add_argument("--failure-penalty", type=float, help="reward when the object leaves the workspace (-200)")
     t.add_argument("--max-steps", type=positive_int, help="step limit per episode (100 = 5 s)")
@@ -206,6 +209,7 @@ def build_config(args):
         seed=args.seed, devices=args.devices, algo=pick(args.algo, base.algo),
         steps_per_call=pick(args.steps_per_call, base.steps_per_call),
         save_replay_buffer=pick(args.save_replay_buffer, base.save_replay_buffer),
+        keep_epochs=pick(args.keep_epochs, base.keep_epochs),
         init_from=None if args.init_from is None else str(args.init_from.resolve()))
 
 
@@ -297,7 +301,7 @@ def run_config(args):
     return cfg, out
 
 
-RUN_FILES = {"config.json", "metrics.jsonl", "tensorboard", "last", "best", "final", ".lock"}  # a run directory's
+RUN_FILES = {"config.json", "metrics.jsonl", "tensorboard", "last", "best", "final", "epochs", ".lock"}  # a run directory's
 
 
 def _check_out(out: pathlib.Path) -> None:
