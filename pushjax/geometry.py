@@ -23,6 +23,12 @@ def yaw_of(R, xp):
     return xp.arctan2(R[..., 1, 0], R[..., 0, 0])
 
 
+def tilt_of(R, xp):
+    """Angle in [0, pi] (rad) between a frame's z axis and its parent's z axis (the vertical
+    for a body in the world frame)."""
+    return xp.arccos(xp.clip(R[..., 2, 2], -1.0, 1.0))
+
+
 def rotation_angle(R_a, R_b, xp):
     """Geodesic angle in [0, pi] of the relative rotation ``R_a^T R_b`` (3x3 each)."""
     c = (xp.trace(xp.swapaxes(R_a, -1, -2) @ R_b, axis1=-2, axis2=-1) - 1.0) / 2.0

@@ -105,7 +105,7 @@ def metric_names(cfg: EnvConfig) -> tuple[str, ...]:
     dummy = task.TaskView(z2, np.zeros(()), z2, z2, contact.no_contact(np))
     terms = tuple(task.evaluate_step(dummy, dummy, cfg.task, np).terms)
     return tuple(f"reward/{t}" for t in terms) + (
-        "theta", "d3", "contact", "d1", "d2", "final_d2", "success", "failure", "nonfinite")
+        "theta", "d3", "contact", "d1", "d2", "final_d2", "success", "failure", "nonfinite", "toppled")
 
 
 class PushEnv(Env):
@@ -250,7 +250,8 @@ class PushEnv(Env):
         metrics = {f"reward/{k}": jnp.where(finite, v, zero) for k, v in res.terms.items()}
         metrics.update(theta=g.theta, d3=g.d3, contact=g.in_contact.astype(jnp.float32), d1=obs[0], d2=obs[1],
                        final_d2=jnp.where(last, obs[1], zero), success=end.success.astype(jnp.float32),
-                       failure=end.failure.astype(jnp.float32), nonfinite=end.nonfinite.astype(jnp.float32))
+                       failure=end.failure.astype(jnp.float32), nonfinite=end.nonfinite.astype(jnp.float32),
+                       toppled=task.toppled(view).astype(jnp.float32))
         metrics = {k: jnp.where(finite, v, zero) if k != "nonfinite" else v for k, v in metrics.items()}
         metrics = {**state.metrics, **metrics}  # keep keys wrappers added (e.g. Brax's eval 'reward')
         info = {**info, "servo_pos": ref.position, "servo_vel": ref.velocity}

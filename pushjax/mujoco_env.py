@@ -31,6 +31,7 @@ class StepInfo(NamedTuple):
     success: bool
     failure: bool
     nonfinite: bool
+    toppled: bool = False  # the object lies on a side face (pushjax.task.toppled)
 
 
 class MujocoPushEnv:
@@ -109,6 +110,6 @@ class MujocoPushEnv:
         info = StepInfo(reward=float(end.reward), terms={k: float(v) for k, v in res.terms.items()},
                         theta=float(g.theta), d3=float(g.d3), contact=bool(g.in_contact),
                         d2=float(res.outcome.d2), success=bool(end.success), failure=bool(end.failure),
-                        nonfinite=bool(end.nonfinite))
+                        nonfinite=bool(end.nonfinite), toppled=bool(task.toppled(view)))
         obs = end.obs
         return obs, done, info

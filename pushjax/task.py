@@ -24,7 +24,13 @@ from typing import Callable, NamedTuple
 from pushjax import footprint
 from pushjax.config import TaskConfig
 from pushjax.contact import ContactReading
-from pushjax.geometry import yaw_of
+from pushjax.geometry import tilt_of, yaw_of
+
+# An object whose body z axis leans more than this (rad) from the vertical has toppled: it lies
+# on a side face (the eval set's 2.3 cm sliver eval02 does when pushed across its thin side; its
+# yaw reads as noise then). A diagnostic (evaluation's "toppled" count), not a termination: a
+# lying object can still be pushed to the target.
+TOPPLED_TILT_RAD = 0.7854  # 45 deg
 
 
 class TaskView(NamedTuple):
@@ -38,13 +44,15 @@ class TaskView(NamedTuple):
     object_yaw: object = 0.0  # () rad, heading of the object's body x axis (observe_object_yaw)
     # (K,) m, the shape descriptor (observe_object_shape; pushjax.footprint.support), else None
     object_shape: object = None
+    object_tilt: object = 0.0  # () rad, the object's body z axis from the vertical (TOPPLED_TILT_RAD)
 
 
 def view_from_data(data, ids, target_xy, task: TaskConfig, contact: ContactReading, xp) -> TaskView:
     """Build the view from an ``mujoco.MjData`` or ``mjx.Data`` (same field names)."""
     site = ids.pusher_site
     xmat = xp.reshape(data.site_xmat[site], (3, 3))
-    object_yaw = yaw_of(xp.reshape(data.xmat[ids.object_body], (3, 3)), xp)
+    R_object = xp.reshape(data.xmat[ids.object_body], (3, 3))
+    object_yaw = yaw_of(R_object, xp)
     shape = (footprint.support(ids.footprint_xy, object_yaw, task.observe_object_shape, xp)
              if task.observe_object_shape else None)
     # Copies: numpy slices of MjData are views that the next mj_step would overwrite, which
@@ -57,7 +65,13 @@ def view_from_data(data, ids, target_xy, task: TaskConfig, contact: ContactReadi
         contact=contact,
         object_yaw=object_yaw,
         object_shape=shape,
+        object_tilt=tilt_of(R_object, xp),
     )
+
+
+def toppled(view: TaskView):
+    """Whether the object lies on a side face (tilt > TOPPLED_TILT_RAD); numpy or jax bool."""
+    return view.object_tilt > TOPPLED_TILT_RAD
 
 
 

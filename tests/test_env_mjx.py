@@ -142,3 +142,37 @@ def test_warp_solver_iteration_warnings_are_off_buffer_warnings_on(mjx_env):
     assert not flags & int(mjw.OverflowType.ITERATIONS)
     assert not flags & int(mjw.OverflowType.LS_ITERATIONS)
     assert flags & int(mjw.OverflowType.NEFC) and flags & int(mjw.OverflowType.NARROWPHASE)
+
+
+def _lay_on_side(qpos, adr: int, xp):
+    """The object's free joint turned 90 deg about x: a side face toward the table."""
+    quat = [0.70710678, 0.70710678, 0.0, 0.0]
+    if xp is np:
+        qpos[adr + 3:adr + 7] = quat
+        return qpos
+    return qpos.at[adr + 3:adr + 7].set(jnp.array(quat))
+
+
+def test_an_object_on_its_side_reads_as_toppled_on_both_backends(mjx_env):
+    """pushjax.task.toppled: upright after reset, toppled once the object lies on a side face,
+    on MJX (metrics['toppled']) and C MuJoCo (StepInfo.toppled) alike."""
+    import mujoco
+
+    c = MujocoPushEnv(mjx_env.cfg, core=mjx_env.core)
+    key = jax.random.PRNGKey(5)
+    c.reset(key)
+    adr = c.core.ids.object_qpos_adr
+    _, _, info = c.step(np.zeros(3))
+    assert not info.toppled and float(c.view().object_tilt) < 0.1
+    _lay_on_side(c.data.qpos, adr, np)
+    mujoco.mj_forward(c.model, c.data)
+    assert float(c.view().object_tilt) == pytest.approx(np.pi / 2, abs=1e-6)
+    _, _, info = c.step(np.zeros(3))
+    assert info.toppled
+
+    s = jax.jit(mjx_env.reset)(key)
+    step = jax.jit(mjx_env.step)
+    assert float(step(s, jnp.zeros(3)).metrics["toppled"]) == 0.0
+    d = s.pipeline_state
+    s = s.replace(pipeline_state=d.replace(qpos=_lay_on_side(d.qpos, int(mjx_env.core.ids.object_qpos_adr), jnp)))
+    assert float(step(s, jnp.zeros(3)).metrics["toppled"]) == 1.0

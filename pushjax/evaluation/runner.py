@@ -43,6 +43,7 @@ class EpisodeResult:
     ret: float                 # undiscounted return
     failure: bool = False      # object left the workspace
     nonfinite: bool = False
+    toppled: bool = False      # the object lay on a side face at some step (pushjax.task.toppled)
 
 
 @dataclass
@@ -146,12 +147,13 @@ def run_mujoco_episode(env, policy, key, record: bool = False, on_step: Callable
     target = np.asarray(env.params.target_xy)
     if on_step is not None:
         on_step(env)
-    ret = 0.0
+    ret, toppled = 0.0, False
     d2s, actions = [float(obs[1])], []
     while True:
         action = np.asarray(policy.act(obs, target), np.float64)
         obs, done, info = env.step(action)
         ret += info.reward
+        toppled |= info.toppled
         if record:
             d2s.append(float(info.d2))
             actions.append(action)
@@ -161,7 +163,8 @@ def run_mujoco_episode(env, policy, key, record: bool = False, on_step: Callable
             break
     res = EpisodeResult(success=bool(info.success), steps=int(env.steps),
                         final_distance_m=float("nan") if info.nonfinite else float(info.d2),
-                        ret=float(ret), failure=bool(info.failure), nonfinite=bool(info.nonfinite))
+                        ret=float(ret), failure=bool(info.failure), nonfinite=bool(info.nonfinite),
+                        toppled=toppled)
     tr = Trace(np.asarray(d2s), np.asarray(actions).reshape(-1, 3), res.success) if record else None
     return res, tr
 
@@ -202,13 +205,13 @@ class MjxRunner:
             d2_buf = jnp.zeros((max_steps, n), s.obs.dtype)
             act_buf = jnp.zeros((max_steps, n, env.action_size), s.obs.dtype)
             carry = (jnp.zeros((), jnp.int32), s, false, jnp.zeros(n, jnp.int32), jnp.zeros(n), s.obs[:, 1],
-                     false, false, false, d2_buf, act_buf)
+                     false, false, false, false, d2_buf, act_buf)
 
             def cond(c):  # stop at the step limit or once every episode has ended
                 return (c[0] < max_steps) & ~jnp.all(c[2])
 
             def body(c):
-                t, s, done, steps, ret, final_d2, succ, fail, nonfinite, d2_buf, act_buf = c
+                t, s, done, steps, ret, final_d2, succ, fail, nonfinite, toppled, d2_buf, act_buf = c
                 a = policy.act_batch(s.obs, s.info["target"])
                 s2 = step(s, a)
                 live = ~done
@@ -218,19 +221,21 @@ class MjxRunner:
                 succ = succ | (live & (s2.metrics["success"] > 0))
                 fail = fail | (live & (s2.metrics["failure"] > 0))
                 nonfinite = nonfinite | (live & (s2.metrics["nonfinite"] > 0))
+                toppled = toppled | (live & (s2.metrics["toppled"] > 0))
                 done = done | (s2.done > 0)
                 d2_buf = d2_buf.at[t].set(s2.obs[:, 1])
                 act_buf = act_buf.at[t].set(a.astype(act_buf.dtype))
-                return (t + 1, s2, done, steps, ret, final_d2, succ, fail, nonfinite, d2_buf, act_buf)
+                return (t + 1, s2, done, steps, ret, final_d2, succ, fail, nonfinite, toppled, d2_buf, act_buf)
 
             c = jax.lax.while_loop(cond, body, carry)
-            return c[3:9], s.obs[:, 1], c[9], c[10]
+            return c[3:10], s.obs[:, 1], c[10], c[11]
 
-        (steps, ret, final_d2, succ, fail, nonfinite), d2_0, d2s, acts = jax.device_get(
+        (steps, ret, final_d2, succ, fail, nonfinite, toppled), d2_0, d2s, acts = jax.device_get(
             jax.jit(rollout)(episode_keys(seed, episodes)))
         results = [EpisodeResult(success=bool(succ[i]), steps=int(steps[i]),
                                  final_distance_m=float("nan") if nonfinite[i] else float(final_d2[i]),
-                                 ret=float(ret[i]), failure=bool(fail[i]), nonfinite=bool(nonfinite[i]))
+                                 ret=float(ret[i]), failure=bool(fail[i]), nonfinite=bool(nonfinite[i]),
+                                 toppled=bool(toppled[i]))
                    for i in range(episodes)]
         traces = []
         for i in range(min(trace_episodes, episodes)):
@@ -268,10 +273,11 @@ def summarize(run: ObjectRun) -> dict:
         "successes": len(succ_steps),
         "failures": int(sum(e.failure for e in eps)),
         "nonfinite": int(sum(e.nonfinite for e in eps)),
+        "toppled": int(sum(e.toppled for e in eps)),
         "wall_s": round(run.wall_s, 3),
         "per_episode": [{"success": e.success, "steps": e.steps,
                          "final_distance_m": None if not np.isfinite(e.final_distance_m) else e.final_distance_m,
-                         "return": e.ret} for e in eps],
+                         "return": e.ret, "toppled": e.toppled} for e in eps],
     }
 
 
