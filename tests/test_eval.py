@@ -16,7 +16,8 @@ import pytest
 from pushjax.evaluation.cli import main
 
 REPO = pathlib.Path(__file__).resolve().parent.parent
-OBJECT_KEYS = {"success_rate": float, "mean_return": float, "final_distance_m_mean": float}
+OBJECT_KEYS = {"success_rate": float, "mean_return": float, "final_distance_m_mean": float, "toppled": int,
+               "stalled": int}
 
 
 def _check_error(capsys, rc, json_path=None):
@@ -179,6 +180,7 @@ def test_mjx_matches_mujoco(tmp_path):
     b = reports["mjx"]["objects"]["block"]["per_episode"]
     for ea, eb in zip(a, b):
         assert ea["success"] and eb["success"]
+        assert not (ea["toppled"] or eb["toppled"] or ea["stalled"] or eb["stalled"])
         assert abs(ea["final_distance_m"] - eb["final_distance_m"]) < 0.006, (ea, eb)
         assert abs(ea["steps"] - eb["steps"]) <= 10, (ea, eb)
 
@@ -335,3 +337,44 @@ def test_video_with_a_bad_suffix_creates_nothing(tmp_path, capsys):
 def test_an_infinite_mass_range_is_refused(capsys):
     err = _check_error(capsys, main(["--policy", "scripted", "--objects", "block", "--mass-range", "0.1", "inf"]))
     assert "--mass-range" in err
+
+
+def test_stalled_means_a_time_out_with_the_object_at_rest():
+    import numpy as np
+
+    from pushjax.evaluation.runner import STALL_MOVE_M, STALL_STEPS, stalled
+    T = 100
+    rest = np.zeros((T + 1, 2))
+    assert stalled(rest, T, ended_early=False)
+    assert not stalled(rest, T, ended_early=True)            # success / failure ended it
+    assert not stalled(rest, STALL_STEPS - 1, ended_early=False)
+    moving = rest.copy()
+    moving[:, 0] = np.linspace(0.0, 0.2, T + 1)              # still pushing when time ran out
+    assert not stalled(moving, T, ended_early=False)
+    settled = rest.copy()
+    settled[: T - STALL_STEPS, 0] = -0.05                    # moved, then at rest for the last second
+    assert stalled(settled, T, ended_early=False)
+    settled[T - STALL_STEPS, 0] = -1.5 * STALL_MOVE_M        # ... moving at the window's start
+    assert not stalled(settled, T, ended_early=False)
+
+
+class _StillPolicy:
+    """Sends zero actions: the pusher stays at its start, the object never moves."""
+
+    def act(self, obs, target=None):
+        import numpy as np
+        return np.zeros(3)
+
+    def act_batch(self, obs, target):
+        import jax.numpy as jnp
+        return jnp.zeros((obs.shape[0], 3), obs.dtype)
+
+
+def test_a_policy_that_does_nothing_times_out_stalled_on_both_runners():
+    pytest.importorskip("warp")
+    from pushjax.config import EnvConfig, TaskConfig
+    from pushjax.evaluation.runner import MjxRunner, MujocoRunner, summarize
+    cfg = EnvConfig(task=TaskConfig(max_steps=25))
+    for runner in (MujocoRunner(), MjxRunner(impl="warp")):
+        r = summarize(runner.run(_StillPolicy(), cfg, seed=0, episodes=2, trace_episodes=0))
+        assert (r["successes"], r["stalled"], r["toppled"]) == (0, 2, 0), type(runner).__name__

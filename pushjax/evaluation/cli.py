@@ -21,6 +21,7 @@ from pushjax.cli_args import (EXIT_INTERRUPTED, EXIT_USAGE, RUN_SUBDIRS, Parser,
                               add_out, add_seed, resolve_checkpoint, writable_file)
 from pushjax.config import BUILTIN_OBJECTS, TRAINING_OBJECT, UNSEEN_OBJECTS
 from pushjax.errors import first_line
+from pushjax.evaluation.runner import STALL_MOVE_M, STALL_STEPS
 from pushjax.task import TOPPLED_TILT_RAD
 
 PROG = "eval.py"
@@ -337,16 +338,18 @@ def print_report(methods: list[Method], summaries: dict, episodes: int, physics:
         radius = m.task.success_radius_m * 100
         print(f"\n{m.name} ({m.spec}) on {physics}, {episodes} episodes per object")
         head = (f"{'object':<{ow}} {'success@' + format(radius, '.0f') + 'cm':>11} {'steps mean':>10} "
-                f"{'steps med':>9} {'final d2 [m]':>12} {'return':>9} {'toppled':>7}")
+                f"{'steps med':>9} {'final d2 [m]':>12} {'return':>9} {'toppled':>7} {'stalled':>7}")
         print(head)
         print("-" * len(head))
         for obj, r in s.items():
             print(f"{obj:<{ow}} {r['success_rate']:>11.2f} {_fmt(r['mean_steps_success'], '.1f'):>10} "
                   f"{_fmt(r['median_steps_success'], '.1f'):>9} {_fmt(r['final_distance_m_mean'], '.4f'):>12} "
-                  f"{r['mean_return']:>9.2f} {r['toppled']:>7d}")
-        if any(r["toppled"] for r in s.values()):
+                  f"{r['mean_return']:>9.2f} {r['toppled']:>7d} {r['stalled']:>7d}")
+        if any(r["toppled"] or r["stalled"] for r in s.values()):
             print(f"toppled: episodes in which the object lay on a side face at some step (tilt > "
-                  f"{math.degrees(TOPPLED_TILT_RAD):.0f} deg; it can still be pushed to the target)")
+                  f"{math.degrees(TOPPLED_TILT_RAD):.0f} deg; it can still be pushed to the target); "
+                  f"stalled: time-outs with the object at rest (< {STALL_MOVE_M * 1000:.0f} mm) for the "
+                  f"last {STALL_STEPS} steps")
         bad = [f"{o}: {r['nonfinite']} non-finite" for o, r in s.items() if r["nonfinite"]]
         if bad:
             print("note: " + "; ".join(bad) + " (physics diverged; counted as no success)")

@@ -33,6 +33,11 @@ import numpy as np
 from pushjax.config import EnvConfig
 
 TRACE_EPISODES = 3  # episodes per object whose full trace is kept (figures)
+# A time-out is "stalled" when the object stayed within STALL_MOVE_M of where it ended over the
+# episode's last STALL_STEPS control steps: the policy settled short of the target (issue 17's
+# failure mode: zero action beside the object), rather than still pushing when time ran out.
+STALL_STEPS = 20        # control steps (1 s at 20 Hz)
+STALL_MOVE_M = 0.005    # m
 
 
 @dataclass
@@ -44,6 +49,17 @@ class EpisodeResult:
     failure: bool = False      # object left the workspace
     nonfinite: bool = False
     toppled: bool = False      # the object lay on a side face at some step (pushjax.task.toppled)
+    stalled: bool = False      # a time-out with the object at rest for the last STALL_STEPS steps
+
+
+def stalled(object_xy: np.ndarray, steps: int, ended_early: bool) -> bool:
+    """Whether an episode timed out stalled (STALL_STEPS, STALL_MOVE_M). ``object_xy``: (T + 1, 2)
+    m, the object's position at the reset and after each step; ``ended_early``: success,
+    failure or non-finite physics ended it."""
+    if ended_early or steps < STALL_STEPS:
+        return False
+    window = np.asarray(object_xy[steps - STALL_STEPS:steps + 1], float)
+    return bool(np.max(np.linalg.norm(window - window[-1], axis=-1)) < STALL_MOVE_M)
 
 
 @dataclass
@@ -148,12 +164,13 @@ def run_mujoco_episode(env, policy, key, record: bool = False, on_step: Callable
     if on_step is not None:
         on_step(env)
     ret, toppled = 0.0, False
-    d2s, actions = [float(obs[1])], []
+    d2s, actions, object_xy = [float(obs[1])], [], [np.array(obs[3:5])]
     while True:
         action = np.asarray(policy.act(obs, target), np.float64)
         obs, done, info = env.step(action)
         ret += info.reward
         toppled |= info.toppled
+        object_xy.append(np.array(obs[3:5]))
         if record:
             d2s.append(float(info.d2))
             actions.append(action)
@@ -164,7 +181,9 @@ def run_mujoco_episode(env, policy, key, record: bool = False, on_step: Callable
     res = EpisodeResult(success=bool(info.success), steps=int(env.steps),
                         final_distance_m=float("nan") if info.nonfinite else float(info.d2),
                         ret=float(ret), failure=bool(info.failure), nonfinite=bool(info.nonfinite),
-                        toppled=toppled)
+                        toppled=toppled,
+                        stalled=stalled(np.asarray(object_xy), int(env.steps),
+                                        bool(info.success or info.failure or info.nonfinite)))
     tr = Trace(np.asarray(d2s), np.asarray(actions).reshape(-1, 3), res.success) if record else None
     return res, tr
 
@@ -204,14 +223,15 @@ class MjxRunner:
             false = jnp.zeros(n, bool)
             d2_buf = jnp.zeros((max_steps, n), s.obs.dtype)
             act_buf = jnp.zeros((max_steps, n, env.action_size), s.obs.dtype)
+            xy_buf = jnp.zeros((max_steps, n, 2), s.obs.dtype)  # the object's position after each step
             carry = (jnp.zeros((), jnp.int32), s, false, jnp.zeros(n, jnp.int32), jnp.zeros(n), s.obs[:, 1],
-                     false, false, false, false, d2_buf, act_buf)
+                     false, false, false, false, d2_buf, act_buf, xy_buf)
 
             def cond(c):  # stop at the step limit or once every episode has ended
                 return (c[0] < max_steps) & ~jnp.all(c[2])
 
             def body(c):
-                t, s, done, steps, ret, final_d2, succ, fail, nonfinite, toppled, d2_buf, act_buf = c
+                t, s, done, steps, ret, final_d2, succ, fail, nonfinite, toppled, d2_buf, act_buf, xy_buf = c
                 a = policy.act_batch(s.obs, s.info["target"])
                 s2 = step(s, a)
                 live = ~done
@@ -225,17 +245,21 @@ class MjxRunner:
                 done = done | (s2.done > 0)
                 d2_buf = d2_buf.at[t].set(s2.obs[:, 1])
                 act_buf = act_buf.at[t].set(a.astype(act_buf.dtype))
-                return (t + 1, s2, done, steps, ret, final_d2, succ, fail, nonfinite, toppled, d2_buf, act_buf)
+                xy_buf = xy_buf.at[t].set(s2.obs[:, 3:5])
+                return (t + 1, s2, done, steps, ret, final_d2, succ, fail, nonfinite, toppled, d2_buf, act_buf,
+                        xy_buf)
 
             c = jax.lax.while_loop(cond, body, carry)
-            return c[3:10], s.obs[:, 1], c[10], c[11]
+            return c[3:10], s.obs[:, 1], c[10], c[11], s.obs[:, 3:5], c[12]
 
-        (steps, ret, final_d2, succ, fail, nonfinite, toppled), d2_0, d2s, acts = jax.device_get(
+        (steps, ret, final_d2, succ, fail, nonfinite, toppled), d2_0, d2s, acts, xy_0, xys = jax.device_get(
             jax.jit(rollout)(episode_keys(seed, episodes)))
         results = [EpisodeResult(success=bool(succ[i]), steps=int(steps[i]),
                                  final_distance_m=float("nan") if nonfinite[i] else float(final_d2[i]),
                                  ret=float(ret[i]), failure=bool(fail[i]), nonfinite=bool(nonfinite[i]),
-                                 toppled=bool(toppled[i]))
+                                 toppled=bool(toppled[i]),
+                                 stalled=stalled(np.concatenate([xy_0[i][None], xys[:, i]]), int(steps[i]),
+                                                 bool(succ[i] or fail[i] or nonfinite[i])))
                    for i in range(episodes)]
         traces = []
         for i in range(min(trace_episodes, episodes)):
@@ -274,10 +298,11 @@ def summarize(run: ObjectRun) -> dict:
         "failures": int(sum(e.failure for e in eps)),
         "nonfinite": int(sum(e.nonfinite for e in eps)),
         "toppled": int(sum(e.toppled for e in eps)),
+        "stalled": int(sum(e.stalled for e in eps)),
         "wall_s": round(run.wall_s, 3),
         "per_episode": [{"success": e.success, "steps": e.steps,
                          "final_distance_m": None if not np.isfinite(e.final_distance_m) else e.final_distance_m,
-                         "return": e.ret, "toppled": e.toppled} for e in eps],
+                         "return": e.ret, "toppled": e.toppled, "stalled": e.stalled} for e in eps],
     }
 
 
