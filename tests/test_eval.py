@@ -276,6 +276,7 @@ def test_method_names_tell_runs_apart(tmp_path):
     assert method_name(str(tmp_path / "run-a" / "final")) == "run-a/final"
     assert method_name(str(tmp_path / "run-b" / "best")) == "run-b/best"
     assert method_name(str(tmp_path / "checkpoints" / "contact")) == "contact"
+    assert method_name(str(tmp_path / "run-a" / "epochs" / "012")) == "run-a/epochs/012"
 
 
 def test_shipped_family_checkpoint_pushes_a_t_shape_to_random_targets():

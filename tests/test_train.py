@@ -185,6 +185,14 @@ def test_an_out_that_cannot_be_a_run_directory_is_refused(capsys, tmp_path, kind
     assert (tmp_path / "notes.txt").read_text() == "mine" and not (tmp_path / "config.json").exists()
 
 
+def test_an_out_holding_another_runs_kept_epochs_is_refused(capsys, tmp_path):
+    import train
+    (tmp_path / "epochs" / "007").mkdir(parents=True)  # left from a run whose last/ was deleted
+    assert train.main(["--preset", "smoke", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "kept epochs" in err and len(err.splitlines()) == 1 and not (tmp_path / "config.json").exists()
+
+
 def test_resume_of_a_checkpoint_names_its_run_directory(capsys, tmp_path):
     import train
     ckpt = tmp_path / "run" / "last"

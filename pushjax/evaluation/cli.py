@@ -22,7 +22,6 @@ from pushjax.cli_args import (EXIT_INTERRUPTED, EXIT_USAGE, RUN_SUBDIRS, Parser,
 from pushjax.config import BUILTIN_OBJECTS, TRAINING_OBJECT, UNSEEN_OBJECTS
 from pushjax.errors import first_line
 from pushjax.evaluation.runner import STALL_MOVE_M, STALL_STEPS
-from pushjax.task import TOPPLED_TILT_RAD
 
 PROG = "eval.py"
 FIGURE_MARKER = "success.png"  # written by every evaluation with figures (pushjax.evaluation.figures)
@@ -188,10 +187,13 @@ def _object_specs(args) -> list[ObjectSpec]:
 
 def method_name(checkpoint: str) -> str:
     """Column name of a checkpoint: its directory name, or ``RUN/final`` (``best``, ``last``)
-    for the checkpoints train.py writes inside a run directory, so several runs' ``final`` differ."""
+    for the checkpoints train.py writes inside a run directory, so several runs' ``final`` differ;
+    ``RUN/epochs/012`` for the epochs ``--keep-epochs`` keeps."""
     p = pathlib.Path(checkpoint).resolve()
     if p.name in RUN_SUBDIRS and p.parent.name:
         return f"{p.parent.name}/{p.name}"
+    if p.parent.name == "epochs" and p.parent.parent.name:
+        return f"{p.parent.parent.name}/epochs/{p.name}"
     return p.name or checkpoint
 
 
@@ -346,6 +348,7 @@ def print_report(methods: list[Method], summaries: dict, episodes: int, physics:
                   f"{_fmt(r['median_steps_success'], '.1f'):>9} {_fmt(r['final_distance_m_mean'], '.4f'):>12} "
                   f"{r['mean_return']:>9.2f} {r['toppled']:>7d} {r['stalled']:>7d}")
         if any(r["toppled"] or r["stalled"] for r in s.values()):
+            from pushjax.task import TOPPLED_TILT_RAD  # noqa: PLC0415 (imports mujoco: keeps --help fast)
             print(f"toppled: episodes in which the object lay on a side face at some step (tilt > "
                   f"{math.degrees(TOPPLED_TILT_RAD):.0f} deg; it can still be pushed to the target); "
                   f"stalled: time-outs with the object at rest (< {STALL_MOVE_M * 1000:.0f} mm) for the "

@@ -126,8 +126,9 @@ def parser() -> argparse.ArgumentParser:
     g.add_argument("--save-replay-buffer", action="store_true", default=None,
                    help="keep the replay buffer in RUN/last, so --resume continues with it (pushjax learner)")
     g.add_argument("--keep-epochs", action="store_true", default=None,
-                   help="also keep every epoch's policy in RUN/epochs/NNN/, to choose one on held-out "
-                        "shapes afterwards: eval.py --compare RUN/epochs/* --object-xml ...")
+                   help="also keep every evaluated epoch's policy in RUN/epochs/NNN/ (pushjax learner: "
+                        "000 is the policy before training), to choose one on held-out shapes afterwards: "
+                        "eval.py --compare RUN/epochs/* --object-xml ...")
     t = p.add_argument_group("task choices (the paper is silent; see README)")
     t.add_argument("--failure-penalty", type=float, help="reward when the object leaves the workspace (-200)")
     t.add_argument("--max-steps", type=positive_int, help="step limit per episode (100 = 5 s)")
@@ -320,6 +321,9 @@ def _check_out(out: pathlib.Path) -> None:
                 raise ConfigError(f"--out {out}: cannot create it in {parent} (not writable); choose another --out")
             break
     if out.is_dir():
+        if (out / "epochs").is_dir() and any((out / "epochs").iterdir()) and not (out / "last").is_dir():
+            raise ConfigError(f"--out {out} holds kept epochs (epochs/) of another run, which this run's "
+                              "would mix with: give a new or empty directory")
         others = sorted(p.name for p in out.iterdir() if p.name not in RUN_FILES)
         if others:
             shown = ", ".join(others[:3]) + (", ..." if len(others) > 3 else "")

@@ -94,7 +94,7 @@ class EpochSink:
             meta = {"success_rate": rec["success_rate"], "devices": self.devices}
             ckpt.save(self.run_dir / "last", self.cfg, policy, env_steps=step, epoch=self.epoch,
                       learner_state=learner_state, replay_buffer=replay_buffer, extra=meta)
-            if self.cfg.keep_epochs:
+            if self.cfg.keep_epochs:  # a --resume re-evaluates (and rewrites) its first epoch: same policy
                 ckpt.save(self.run_dir / "epochs" / f"{self.epoch:03d}", self.cfg, policy, env_steps=step,
                           epoch=self.epoch, extra=meta)
             # Not the evaluation before training / of the restored policy (start_epoch).
