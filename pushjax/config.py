@@ -274,6 +274,10 @@ class TrainConfig:
                 raise ConfigError(f"--family-count must be >= 1, got {self.env.family_count}")
             if self.env.family_seed < 0:
                 raise ConfigError(f"--family-seed must be >= 0, got {self.env.family_seed}")
+        lo, hi = self.env.randomization.object_yaw_range_rad
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi <= lo + 2 * math.pi + 1e-3):
+            raise ConfigError(f"--object-yaw-range must be LO HI (rad) with LO <= HI <= LO + 2 pi (e.g. -3.1416 "
+                              f"3.1416: every orientation), got {lo} {hi}")
         if self.num_envs < 1:
             raise ConfigError(f"--num-envs must be >= 1, got {self.num_envs}")
         if self.epochs < 1:

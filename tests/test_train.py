@@ -402,3 +402,18 @@ def test_a_filesystem_without_locks_trains_unlocked(tmp_path, monkeypatch, capsy
     monkeypatch.setattr(fcntl, "flock", no_locks)
     assert lock_run_dir(tmp_path) is None
     assert "training without the lock" in capsys.readouterr().err
+
+
+def test_object_yaw_range_sets_the_training_starts(capsys):
+    import train
+    assert train.main(["--object-yaw-range", "-3.1416", "3.1416", "--print-config"]) == 0
+    cfg = json.loads(capsys.readouterr().out)
+    assert cfg["env"]["randomization"]["object_yaw_range_rad"] == [-3.1416, 3.1416]
+
+
+@pytest.mark.parametrize("bad", [["1", "0"], ["0", "nan"], ["-4", "4"]])
+def test_a_bad_object_yaw_range_is_one_line(capsys, bad):
+    import train
+    assert train.main(["--object-yaw-range", *bad, "--print-config"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "--object-yaw-range" in err and len(err.splitlines()) == 1

@@ -78,6 +78,9 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--family-seed", type=seed_int, metavar="SEED",
                    help="seed of the family's shape draw (default 0; pushjax.shapes.generate), independent "
                         "of --seed")
+    p.add_argument("--object-yaw-range", type=float, nargs=2, metavar=("LO", "HI"),
+                   help="initial object yaw of each training episode, rad (Table 1: -0.15 0.15; -3.1416 "
+                        "3.1416: every orientation of a shape); evaluation keeps Table 1's")
     p.add_argument("--num-envs", type=positive_int, help="parallel environments (paper: 64)")
     p.add_argument("--total-steps", type=positive_int, help="environment steps in all (default 3,000,000)")
     p.add_argument("--epochs", type=positive_int, help="epochs; one evaluation after each (default 150)")
@@ -200,7 +203,10 @@ def build_config(args):
         randomize_target=pick(args.randomize_target, task_b.randomize_target),
         observe_object_yaw=pick(args.observe_object_yaw, task_b.observe_object_yaw),
         observe_object_shape=pick(args.observe_object_shape, task_b.observe_object_shape))
-    env = dataclasses.replace(base.env, object_name=args.object, impl=args.impl, task=task,
+    rand = base.env.randomization
+    if args.object_yaw_range is not None:
+        rand = dataclasses.replace(rand, object_yaw_range_rad=tuple(args.object_yaw_range))
+    env = dataclasses.replace(base.env, object_name=args.object, impl=args.impl, task=task, randomization=rand,
                               object_family=args.object_family,
                               family_count=pick(args.family_count, EnvConfig().family_count),
                               family_seed=pick(args.family_seed, EnvConfig().family_seed))
