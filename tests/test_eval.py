@@ -379,3 +379,21 @@ def test_a_policy_that_does_nothing_times_out_stalled_on_both_runners():
     for runner in (MujocoRunner(), MjxRunner(impl="warp")):
         r = summarize(runner.run(_StillPolicy(), cfg, seed=0, episodes=2, trace_episodes=0))
         assert (r["successes"], r["stalled"], r["toppled"]) == (0, 2, 0), type(runner).__name__
+
+
+def test_compare_names_the_checkpoint_with_the_highest_lowest_success(capsys):
+    """Choosing among checkpoints (RUN/epochs/*) on held-out shapes: the worst shape decides,
+    the mean breaks ties."""
+    from pushjax.config import TaskConfig
+    from pushjax.evaluation.cli import Method, print_report
+
+    def summary(rates):
+        return {o: {"success_rate": r, "mean_steps_success": 30.0, "median_steps_success": 30.0,
+                    "final_distance_m_mean": 0.01, "mean_return": 0.0, "toppled": 0, "stalled": 0, "nonfinite": 0}
+                for o, r in zip(("a", "b", "c"), rates)}
+    methods = [Method(n, n, None, TaskConfig()) for n in ("e1", "e2", "e3")]
+    summaries = {"e1": summary([1.0, 1.0, 0.5]), "e2": summary([0.9, 0.8, 0.8]), "e3": summary([0.8, 0.8, 0.8])}
+    print_report(methods, summaries, episodes=10, physics="mujoco")
+    out = capsys.readouterr().out
+    assert "highest lowest success: e2 (0.80; mean 0.833)" in out
+    assert [line.split()[1:] for line in out.splitlines() if line.startswith("lowest")] == [["0.50", "0.80", "0.80"]]

@@ -366,6 +366,13 @@ def print_report(methods: list[Method], summaries: dict, episodes: int, physics:
         print("-" * len(head))
         for o in objs:
             print(f"{o:<{ow}}" + "".join(f" {summaries[n][o]['success_rate']:>{w}.2f}" for n in names))
+        if len(objs) > 1:
+            rates = {n: [summaries[n][o]["success_rate"] for o in objs] for n in names}
+            print("-" * len(head))
+            print(f"{'mean':<{ow}}" + "".join(f" {sum(rates[n]) / len(objs):>{w}.3f}" for n in names))
+            print(f"{'lowest':<{ow}}" + "".join(f" {min(rates[n]):>{w}.2f}" for n in names))
+            best = max(names, key=lambda n: (min(rates[n]), sum(rates[n])))  # first of equals
+            print(f"highest lowest success: {best} ({min(rates[best]):.2f}; mean {sum(rates[best]) / len(objs):.3f})")
         print("\nMean steps to success")
         print(head)
         print("-" * len(head))
