@@ -18,7 +18,9 @@ ranges, each kind's sizes spread over them (``ShapeFamily.stratified``); ``train
 ``train-stratified`` with every shape that topples (its CoM within ``min_com_margin_m`` of its
 footprint's edge: irregular slivers) drawn again, the recommended one; ``eval`` from wider ones
 (longer, thinner, more sides, larger CoM offsets) with another seed, so an evaluation set is never
-a training draw. ``shapes.json`` also records each footprint's smallest width (``min_width_m``)
+a training draw; ``mjcf/objects/eval_set`` is ``eval`` seed 1, ``mjcf/objects/val_set`` (a
+validation set for choosing checkpoints, so that the evaluation set stays unseen) ``eval`` seed 3
+named ``val``. ``shapes.json`` also records each footprint's smallest width (``min_width_m``)
 and tipping margin (``com_margin_m``). Round objects are many-sided meshes: MJX has no
 cylinder-box collision.
 
@@ -275,17 +277,19 @@ def make_shape(kind: str, rng: np.random.Generator, fam: ShapeFamily, name: str,
 MAX_REDRAWS = 100  # redraws of one shape before a family's min_com_margin_m is declared unreachable
 
 
-def generate(family_name: str, count: int, seed: int) -> list[Shape]:
+def generate(family_name: str, count: int, seed: int, prefix: str | None = None) -> list[Shape]:
     """``count`` shapes of a family, cycling through its kinds; the same seed gives the same set.
     A shape whose tipping margin is below ``min_com_margin_m`` is drawn again from its own
-    stream (``[seed, stream, index, attempt]``), so the other shapes do not move."""
+    stream (``[seed, stream, index, attempt]``), so the other shapes do not move. Names are
+    ``<prefix><index>_<kind>`` (prefix: the family's name unless given; it does not change
+    the draw)."""
     fam = family(family_name)
     rng = np.random.default_rng([seed, fam.stream])
     kinds = [fam.kinds[i % len(fam.kinds)] for i in range(count)]
     strata = [(kinds[:i].count(k), kinds.count(k)) if fam.stratified else (0, 1) for i, k in enumerate(kinds)]
     out = []
     for i, k in enumerate(kinds):
-        name = f"{family_name}{i:02d}_{k}"
+        name = f"{family_name if prefix is None else prefix}{i:02d}_{k}"
         shape = make_shape(k, rng, fam, name, strata[i])
         attempt = 0
         while fam.min_com_margin_m > 0 and shape.params["com_margin_m"] < fam.min_com_margin_m:
@@ -354,6 +358,8 @@ def main(argv=None) -> int:
     p.add_argument("--count", type=int, default=10, help=f"shapes to generate, 1-{MAX_COUNT:,} (default 10)")
     add_seed(p, what="the shapes' parameters", default=1)
     add_out(p, what="directory for the object files", required=True)
+    p.add_argument("--prefix", help="object names <PREFIX><index>_<kind> (default: the family's name; "
+                   "the shapes are the same), e.g. val for a validation set")
     p.add_argument("--overwrite", action="store_true", help="replace another set of shapes already in --out")
     p.add_argument("--no-check", action="store_true", help="skip compiling each shape with the arena")
     args = p.parse_args(argv)
@@ -362,7 +368,10 @@ def main(argv=None) -> int:
             raise ShapeFamilyError(f"--count must be in [1, {MAX_COUNT:,}], got {args.count}")
         if args.out.exists() and not args.out.is_dir():
             raise ShapeFamilyError(f"--out {args.out} is a file; give a directory for the object files")
-        shapes = generate(args.family, args.count, args.seed)
+        if args.prefix is not None and not (args.prefix.isidentifier() and args.prefix.isascii()):
+            raise ShapeFamilyError(f"--prefix must be letters, digits and underscores (not first a digit), "
+                                   f"got {args.prefix!r}")
+        shapes = generate(args.family, args.count, args.seed, prefix=args.prefix)
         index = args.out / "shapes.json"
         if index.is_file() and not args.overwrite and _read_index(index) != json.loads(json.dumps(_index(shapes))):
             raise ShapeFamilyError(f"--out {args.out} holds other shapes (its shapes.json); pass --overwrite or "

@@ -234,3 +234,13 @@ def test_an_unreachable_margin_is_a_one_line_error(monkeypatch):
     with pytest.raises(shapes.ShapeFamilyError, match="none of 101 draws has its CoM at least 1000.0 mm") as exc:
         shapes.generate("too-wide", 1, 0)
     assert "\n" not in str(exc.value)
+
+
+def test_the_shipped_validation_set_is_the_eval_familys_seed_3_named_val():
+    import pathlib
+    root = pathlib.Path(__file__).parents[1] / "mjcf/objects/val_set"
+    drawn = shapes.generate("eval", 10, 3, prefix="val")
+    assert [s.name for s in drawn][:3] == ["val00_box", "val01_polygon", "val02_irregular"]
+    for s, same in zip(drawn, shapes.generate("eval", 10, 3)):
+        assert (root / f"{s.name}.xml").read_text() == s.xml, s.name
+        assert s.params == same.params  # the prefix names the shapes, it does not change them
