@@ -397,3 +397,32 @@ def test_compare_names_the_checkpoint_with_the_highest_lowest_success(capsys):
     out = capsys.readouterr().out
     assert "highest lowest success: e2 (0.80; mean 0.833)" in out
     assert [line.split()[1:] for line in out.splitlines() if line.startswith("lowest")] == [["0.50", "0.80", "0.80"]]
+
+
+def test_shipped_any_yaw_checkpoint_pushes_from_turned_starts():
+    """checkpoints/contact_family_anyyaw (trained with --object-yaw-range -pi pi) on C MuJoCo:
+    the block started 2-3 rad from Table 1's yaws, random targets (NOTES.md: the Table 1 policy
+    scores 0.30 on such starts)."""
+    import pathlib
+
+    import jax
+    import numpy as np
+
+    from pushjax.config import EnvConfig, RandomizationConfig
+    from pushjax.mujoco_env import MujocoPushEnv
+    from pushjax.policy import load_policy
+
+    pol = load_policy(pathlib.Path(__file__).resolve().parent.parent / "checkpoints" / "contact_family_anyyaw")
+    task = pol.checkpoint.config.env.task
+    assert pol.checkpoint.config.env.randomization.object_yaw_range_rad == (-3.1416, 3.1416)
+    env = MujocoPushEnv(EnvConfig(task=task, randomization=RandomizationConfig(object_yaw_range_rad=(2.0, 3.0))))
+    wins = 0
+    for i in range(3):
+        obs = env.reset(jax.random.fold_in(jax.random.PRNGKey(0), i))
+        assert abs(float(env.view().object_yaw)) > 1.9
+        for _ in range(task.max_steps):
+            obs, done, info = env.step(np.asarray(pol.act(obs, None)))
+            if done:
+                break
+        wins += info.success
+    assert wins >= 2
