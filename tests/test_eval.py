@@ -401,8 +401,8 @@ def test_compare_names_the_checkpoint_with_the_highest_lowest_success(capsys):
 
 def test_shipped_any_yaw_checkpoint_pushes_from_turned_starts():
     """checkpoints/contact_family_anyyaw (trained with --object-yaw-range -pi pi) on C MuJoCo:
-    the block started 2-3 rad from Table 1's yaws, random targets (NOTES.md: the Table 1 policy
-    scores 0.30 on such starts)."""
+    the block started 2-3 rad from Table 1's yaws, random targets (BENCHMARKS.md: the Table 1
+    policy scores 0.30 on the block from any start yaw)."""
     import pathlib
 
     import jax
