@@ -19,6 +19,7 @@ pass the array module as ``xp``. One definition for every backend.
 """
 from __future__ import annotations
 
+import math
 from typing import Callable, NamedTuple
 
 from pushjax import footprint
@@ -30,7 +31,7 @@ from pushjax.geometry import tilt_of, yaw_of
 # on a side face (the eval set's 2.3 cm sliver eval02 does when pushed across its thin side; its
 # yaw reads as noise then). A diagnostic (evaluation's "toppled" count), not a termination: a
 # lying object can still be pushed to the target.
-TOPPLED_TILT_RAD = 0.7854  # 45 deg
+TOPPLED_TILT_RAD = math.pi / 4  # 45 deg
 
 
 class TaskView(NamedTuple):
@@ -72,7 +73,6 @@ def view_from_data(data, ids, target_xy, task: TaskConfig, contact: ContactReadi
 def toppled(view: TaskView):
     """Whether the object lies on a side face (tilt > TOPPLED_TILT_RAD); numpy or jax bool."""
     return view.object_tilt > TOPPLED_TILT_RAD
-
 
 
 # --- Observation (Eq. 4) -----------------------------------------------------------------

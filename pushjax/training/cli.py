@@ -328,8 +328,8 @@ def _check_out(out: pathlib.Path) -> None:
             break
     if out.is_dir():
         if (out / "epochs").is_dir() and any((out / "epochs").iterdir()) and not (out / "last").is_dir():
-            raise ConfigError(f"--out {out} holds kept epochs (epochs/) of another run, which this run's "
-                              "would mix with: give a new or empty directory")
+            raise ConfigError(f"--out {out} holds another run's kept epochs (epochs/), which this run's "
+                              "epochs would mix with: give a new or empty directory")
         others = sorted(p.name for p in out.iterdir() if p.name not in RUN_FILES)
         if others:
             shown = ", ".join(others[:3]) + (", ..." if len(others) > 3 else "")
