@@ -233,6 +233,11 @@ class SACConfig:
     demo_fraction: float = 0.0
     demo_noise: float = 0.3
     demo_steps: int = 0
+    # Actor delay (our addition, off: 0): no actor updates for the first actor_delay_steps env
+    # steps of the run; the critics (and a learned alpha) train as usual. For fine-tuning from a
+    # policy-only checkpoint (--init-from, pushjax.training.warm_start): the critics start fresh,
+    # and an actor steered by untrained critics unlearns the warm policy before they catch up.
+    actor_delay_steps: int = 0
 
 
 @dataclass(frozen=True)
@@ -311,12 +316,14 @@ class TrainConfig:
                 and self.sac.demo_noise >= 0 and self.sac.demo_steps >= 0):
             raise ConfigError(f"--demo-fraction must be in [0, 1], --demo-noise and --demo-steps >= 0; got "
                               f"{self.sac.demo_fraction}, {self.sac.demo_noise}, {self.sac.demo_steps}")
+        if self.sac.actor_delay_steps < 0:
+            raise ConfigError(f"--actor-delay must be >= 0 env steps, got {self.sac.actor_delay_steps}")
         if self.algo == "brax":
             brax_lacks = [name for name, value, default in (
                 ("--alpha-init", self.sac.alpha_init, 1.0), ("--target-entropy", self.sac.target_entropy, None),
                 ("--weight-decay", self.sac.weight_decay, 0.0), ("--save-replay-buffer", self.save_replay_buffer, False),
                 ("--n-step", self.sac.n_step, 1), ("--demo-fraction", self.sac.demo_fraction, 0.0),
-                ("--init-from", self.init_from, None))
+                ("--init-from", self.init_from, None), ("--actor-delay", self.sac.actor_delay_steps, 0))
                 if value != default]
             if brax_lacks:
                 raise ConfigError(f"--algo brax has no {', '.join(brax_lacks)} (Brax's sac.train lacks "

@@ -426,3 +426,34 @@ def test_shipped_any_yaw_checkpoint_pushes_from_turned_starts():
                 break
         wins += info.success
     assert wins >= 2
+
+
+@pytest.mark.parametrize("lo,hi", [("0.5", "-0.5"), ("-4", "4"), ("0", "nan")])
+def test_a_bad_yaw_range_is_refused(capsys, lo, hi):
+    err = _check_error(capsys, main(["--policy", "scripted", "--objects", "block", "--yaw-range", lo, hi]))
+    assert "--yaw-range takes LO HI" in err
+
+
+def test_yaw_range_sets_only_the_start_yaw():
+    import argparse
+
+    from pushjax.config import RandomizationConfig, TaskConfig
+    from pushjax.evaluation.cli import ObjectSpec, _env_config
+    args = argparse.Namespace(mass_range=None, friction_range=None, randomize_physics=False,
+                              yaw_range=[-3.1416, 3.1416])
+    cfg = _env_config(ObjectSpec("box", str(REPO / "mjcf/objects/eval_set/eval00_box.xml")), TaskConfig(), args)
+    assert cfg.randomization.object_yaw_range_rad == (-3.1416, 3.1416)
+    assert cfg.randomization.randomize_physics is False          # a file's mass and friction stay its own
+    assert cfg.randomization.mass_range_kg == RandomizationConfig().mass_range_kg
+
+
+def test_yaw_range_turns_the_evaluated_objects_and_is_reported(tmp_path):
+    reps = {}
+    for name, extra in (("table1", []), ("turned", ["--yaw-range", "1.2", "1.2"])):
+        js = tmp_path / f"{name}.json"
+        assert main(["--policy", "scripted", "--objects", "square", "--episodes", "1", "--no-figures",
+                     "--json", str(js), "--quiet", *extra]) == 0
+        reps[name] = json.loads(js.read_text())
+    assert reps["table1"]["ranges"] == {} and reps["turned"]["ranges"] == {"object_yaw_range_rad": [1.2, 1.2]}
+    ep = {k: r["objects"]["square"]["per_episode"][0] for k, r in reps.items()}
+    assert ep["table1"]["return"] != pytest.approx(ep["turned"]["return"], abs=1e-3)

@@ -93,6 +93,20 @@ def test_weight_decay_selects_adamw():
     assert max(diff) > 0  # the decay changed the updates
 
 
+def test_actor_delay_trains_only_the_critics_until_its_env_step():
+    learner = toy_learner(actor_delay_steps=1000)
+    s0 = learner.init(jax.random.PRNGKey(0))
+    buf = bandit_buffer()
+    held, _ = run_updates(learner, s0, buf, 20)            # env_steps 0 < 1000: the actor waits
+    for a, b in zip(jax.tree.leaves(held.policy_params), jax.tree.leaves(s0.policy_params)):
+        np.testing.assert_array_equal(a, b)
+    assert max(float(jnp.abs(a - b).max()) for a, b in zip(jax.tree.leaves(held.q_params),
+                                                           jax.tree.leaves(s0.q_params))) > 0
+    moved, _ = run_updates(learner, s0.replace(env_steps=jnp.asarray(1000, jnp.int32)), buf, 20)
+    assert max(float(jnp.abs(a - b).max()) for a, b in zip(jax.tree.leaves(moved.policy_params),
+                                                           jax.tree.leaves(s0.policy_params))) > 0
+
+
 def _demo(learner, obs, steps, training):
     """``learner._demo_actions`` on one device (it reads the device's index, as in the program)."""
     s = learner.init(jax.random.PRNGKey(0)).replace(env_steps=jnp.asarray(steps, jnp.int32))
@@ -273,6 +287,8 @@ def test_wrapper_keeps_the_true_last_observation_of_a_truncated_episode():
     (dict(sac=SACConfig(alpha=float("nan"))), "--alpha must be a finite number"),
     (dict(algo="brax", sac=SACConfig(demo_fraction=0.1)), "--algo brax has no --demo-fraction"),
     (dict(sac=SACConfig(demo_fraction=1.5)), "--demo-fraction must be in"),
+    (dict(sac=SACConfig(actor_delay_steps=-1)), "--actor-delay must be >= 0"),
+    (dict(algo="brax", sac=SACConfig(actor_delay_steps=100)), "--algo brax has no --actor-delay"),
 ])
 def test_incompatible_options_are_one_line_errors(change, msg):
     with pytest.raises(ConfigError, match=msg):

@@ -75,6 +75,9 @@ def build_parser() -> argparse.ArgumentParser:
                            "implies --randomize-physics)")
     what.add_argument("--friction-range", type=float, nargs=2, metavar=("LO", "HI"),
                       help="sliding friction range instead of Table 1's 0.5-1.0 (evaluation only)")
+    what.add_argument("--yaw-range", type=float, nargs=2, metavar=("LO", "HI"),
+                      help="initial object yaw range, rad, instead of Table 1's -0.15 0.15 (-3.1416 3.1416: "
+                           "every orientation; an evaluation axis for policies trained with --object-yaw-range)")
     what.add_argument("--randomize-target", action="store_true",
                       help="the scripted pusher: a new target per episode (TaskConfig.target_*_range_m) instead of "
                            "the fixed one; a checkpoint's own task decides its targets")
@@ -155,6 +158,11 @@ def _policy_specs(args) -> list[str]:
     for opt, rng, lo_min in (("--mass-range", args.mass_range, 0.0), ("--friction-range", args.friction_range, 0.0)):
         if rng is not None and not (lo_min < rng[0] <= rng[1] and math.isfinite(rng[1])):
             raise UsageError(f"{opt} takes LO HI with 0 < LO <= HI, got {rng[0]} {rng[1]}")
+    if args.yaw_range is not None:
+        lo, hi = args.yaw_range
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi <= lo + 2 * math.pi + 1e-3):
+            raise UsageError(f"--yaw-range takes LO HI (rad) with LO <= HI <= LO + 2 pi (e.g. -3.1416 3.1416: "
+                             f"every orientation), got {lo} {hi}")
     specs = list(args.compare) if args.compare else [args.checkpoint or args.policy]
     if args.randomize_target and "scripted" not in specs:
         raise UsageError("--randomize-target sets the scripted pusher's targets; a checkpoint's task decides "
@@ -220,15 +228,20 @@ def _load_methods(specs: list[str], randomize_target: bool = False) -> list[Meth
     return methods
 
 
-def _env_config(obj: ObjectSpec, task, randomize_physics: bool, mass_range=None, friction_range=None):
+def _env_config(obj: ObjectSpec, task, args):
+    """The evaluation environment of ``obj`` for a policy of ``task``: Table 1's randomization,
+    with the ranges ``args`` gives (``--mass-range``, ``--friction-range``, ``--yaw-range``)."""
     from pushjax.config import EnvConfig, RandomizationConfig
 
     ranges = {}
-    if mass_range:
-        ranges["mass_range_kg"] = tuple(mass_range)
-    if friction_range:
-        ranges["friction_range"] = tuple(friction_range)
-    rand = RandomizationConfig(randomize_physics=True if (obj.xml is None or ranges) else randomize_physics, **ranges)
+    if args.mass_range:
+        ranges["mass_range_kg"] = tuple(args.mass_range)
+    if args.friction_range:
+        ranges["friction_range"] = tuple(args.friction_range)
+    physics = True if (obj.xml is None or ranges) else args.randomize_physics
+    if args.yaw_range:
+        ranges["object_yaw_range_rad"] = tuple(args.yaw_range)
+    rand = RandomizationConfig(randomize_physics=physics, **ranges)
     if obj.xml is None:
         return EnvConfig(object_name=obj.name, task=task, randomization=rand)
     return EnvConfig(object_name=obj.name, object_xml=obj.xml, task=task, randomization=rand)
@@ -292,14 +305,14 @@ def run(args) -> int:
             results[m.name] = []
             for obj in objects:
                 bar.set_postfix_str(f"{m.name}/{obj.name}")
-                cfg = _env_config(obj, m.task, args.randomize_physics, args.mass_range, args.friction_range)
+                cfg = _env_config(obj, m.task, args)
                 results[m.name].append(sim.run(m.policy, cfg, args.seed, args.episodes, progress=bar,
                                                object_name=obj.name))
     finally:
         bar.close()
 
     summaries = {m: {r.object_name: R.summarize(r) for r in runs} for m, runs in results.items()}
-    print_report(methods, summaries, args.episodes, physics)
+    print_report(methods, summaries, args.episodes, physics, _ranges_note(args))
 
     figure_paths = []
     if out_dir is not None:
@@ -315,7 +328,7 @@ def run(args) -> int:
         m, obj = methods[0], objects[0]
         vr = sim if isinstance(sim, R.MujocoRunner) else R.MujocoRunner()
         keys = R.mujoco_keys(args.seed, args.video_episodes)
-        video = render_episodes(vr, m.policy, _env_config(obj, m.task, args.randomize_physics, args.mass_range, args.friction_range), keys,
+        video = render_episodes(vr, m.policy, _env_config(obj, m.task, args), keys,
                                 video_path, fps=m.task.control_hz)
         print(f"video: {video_path} ({video['episodes']} episodes of {m.name} on {obj.name}, {video['frames']} frames)")
 
@@ -333,12 +346,27 @@ def _fmt(v, spec: str) -> str:
     return "-" if v is None else format(v, spec)
 
 
-def print_report(methods: list[Method], summaries: dict, episodes: int, physics: str) -> None:
+def _ranges(args) -> dict:
+    """The randomization ranges given on the command line (the others are Table 1's)."""
+    given = {"mass_range_kg": args.mass_range, "friction_range": args.friction_range,
+             "object_yaw_range_rad": args.yaw_range}
+    return {k: [float(x) for x in v] for k, v in given.items() if v is not None}
+
+
+def _ranges_note(args) -> str:
+    """`` (mass U(0.1, 0.8) kg, start yaw U(-3.14, 3.14) rad)`` for the report's headings."""
+    units = {"mass_range_kg": ("mass", " kg"), "friction_range": ("friction", ""),
+             "object_yaw_range_rad": ("start yaw", " rad")}
+    parts = [f"{units[k][0]} U({lo:g}, {hi:g}){units[k][1]}" for k, (lo, hi) in _ranges(args).items()]
+    return f" ({', '.join(parts)})" if parts else ""
+
+
+def print_report(methods: list[Method], summaries: dict, episodes: int, physics: str, note: str = "") -> None:
     ow = max([12] + [len(o) + 1 for m in methods for o in summaries[m.name]])  # object column width
     for m in methods:
         s = summaries[m.name]
         radius = m.task.success_radius_m * 100
-        print(f"\n{m.name} ({m.spec}) on {physics}, {episodes} episodes per object")
+        print(f"\n{m.name} ({m.spec}) on {physics}, {episodes} episodes per object{note}")
         head = (f"{'object':<{ow}} {'success@' + format(radius, '.0f') + 'cm':>11} {'steps mean':>10} "
                 f"{'steps med':>9} {'final d2 [m]':>12} {'return':>9} {'toppled':>7} {'stalled':>7}")
         print(head)
@@ -360,7 +388,7 @@ def print_report(methods: list[Method], summaries: dict, episodes: int, physics:
         objs = list(summaries[methods[0].name])
         names = [m.name for m in methods]
         w = max(9, *(len(n) for n in names))
-        print(f"\nSuccess rates, {episodes} episodes per object (paper Table 2 layout)")
+        print(f"\nSuccess rates, {episodes} episodes per object{note} (paper Table 2 layout)")
         head = f"{'Object':<{ow}}" + "".join(f" {n:>{w}}" for n in names)
         print(head)
         print("-" * len(head))
@@ -396,6 +424,7 @@ def build_report(args, methods: list[Method], summaries: dict, physics: str, fig
         "physics": physics,
         "episodes_per_object": int(args.episodes),
         "seed": int(args.seed),
+        "ranges": _ranges(args),   # randomization ranges given on the command line; the rest: Table 1
         "device": _device(),
         "wall_time_s": round(wall_s, 2),
         "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),

@@ -121,6 +121,9 @@ def parser() -> argparse.ArgumentParser:
                    help="std of the Gaussian noise on the scripted actions, action units (default 0.3)")
     g.add_argument("--demo-steps", type=int, metavar="N",
                    help="scripted exploration only for the first N env steps (default 0: the whole run)")
+    g.add_argument("--actor-delay", type=int, metavar="N",
+                   help="no actor updates for the first N env steps, critics only (default 0); for "
+                        "--init-from a policy-only checkpoint, whose critics start fresh")
     g.add_argument("--algo", choices=("pushjax", "brax"), default=None,
                    help="pushjax: our learner, one compiled program (default); brax: Brax's sac.train, "
                         "the reference, for comparison")
@@ -193,7 +196,8 @@ def build_config(args):
         # --algo brax has no n-step returns: a preset's n-step gives way to one-step there
         n_step=pick(args.n_step, 1 if pick(args.algo, base.algo) == "brax" else sac_b.n_step),
         demo_fraction=pick(args.demo_fraction, sac_b.demo_fraction), demo_noise=pick(args.demo_noise, sac_b.demo_noise),
-        demo_steps=pick(args.demo_steps, sac_b.demo_steps))
+        demo_steps=pick(args.demo_steps, sac_b.demo_steps),
+        actor_delay_steps=pick(args.actor_delay, sac_b.actor_delay_steps))
     task = dataclasses.replace(
         task_b, reward=args.reward, failure_penalty=pick(args.failure_penalty, task_b.failure_penalty),
         success_bonus=pick(args.success_bonus, task_b.success_bonus),

@@ -14,7 +14,8 @@ environment steps. Each step:
    one that ended);
 3. training only: inserts the transitions, updates the observation normalizer, and, once the
    buffer holds ``min_replay_size`` transitions, runs ``grad_updates_per_step`` SAC updates
-   (entropy coefficient, clipped double-Q critics, actor, Polyak target);
+   (entropy coefficient, clipped double-Q critics, actor (none in the first
+   ``actor_delay_steps`` env steps), Polyak target);
 4. adds each finished episode's sums to ``stats`` (evaluation: the first episode of each
    environment only).
 
@@ -234,6 +235,10 @@ class Learner:
                                                   s.normalizer, s.target_q_params, alpha, tr, k_critic)
         policy_params, policy_opt, actor_loss = self._step(self._actor_loss, s.policy_params, s.policy_opt,
                                                            s.normalizer, q_params, alpha, tr.obs, k_actor)
+        if self.sac.actor_delay_steps:  # critics only, for the first actor_delay_steps env steps
+            act = s.env_steps >= self.sac.actor_delay_steps
+            policy_params, policy_opt = jax.tree.map(lambda new, old: jnp.where(act, new, old),
+                                                     (policy_params, policy_opt), (s.policy_params, s.policy_opt))
         tau = self.sac.tau
         target = jax.tree.map(lambda t, q: (1 - tau) * t + tau * q, s.target_q_params, q_params)
         s = s.replace(policy_params=policy_params, q_params=q_params, target_q_params=target,
