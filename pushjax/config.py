@@ -233,10 +233,10 @@ class SACConfig:
     demo_fraction: float = 0.0
     demo_noise: float = 0.3
     demo_steps: int = 0
-    # Actor delay (our addition, off: 0): no actor updates for the first actor_delay_steps env
-    # steps of the run; the critics (and a learned alpha) train as usual. For fine-tuning from a
-    # policy-only checkpoint (--init-from, pushjax.training.warm_start): the critics start fresh,
-    # and an actor steered by untrained critics unlearns the warm policy before they catch up.
+    # Actor delay (our addition, off: 0): no actor (nor learned-alpha) updates for the first
+    # actor_delay_steps env steps of the run, prefill included; the critics train as usual. For
+    # fine-tuning from a policy-only checkpoint (--init-from, pushjax.training.warm_start): the
+    # critics start fresh, and an actor steered by untrained critics unlearns the warm policy.
     actor_delay_steps: int = 0
 
 
@@ -316,8 +316,11 @@ class TrainConfig:
                 and self.sac.demo_noise >= 0 and self.sac.demo_steps >= 0):
             raise ConfigError(f"--demo-fraction must be in [0, 1], --demo-noise and --demo-steps >= 0; got "
                               f"{self.sac.demo_fraction}, {self.sac.demo_noise}, {self.sac.demo_steps}")
-        if self.sac.actor_delay_steps < 0:
-            raise ConfigError(f"--actor-delay must be >= 0 env steps, got {self.sac.actor_delay_steps}")
+        if not 0 <= self.sac.actor_delay_steps < self.total_steps:
+            raise ConfigError(f"--actor-delay must be >= 0 env steps and below --total-steps ({self.total_steps}: "
+                              f"the actor would never train), got {self.sac.actor_delay_steps}")
+        if max(self.sac.demo_steps, self.total_steps) >= 2**31:
+            raise ConfigError("--total-steps and --demo-steps must be below 2**31 env steps (int32 step counters)")
         if self.algo == "brax":
             brax_lacks = [name for name, value, default in (
                 ("--alpha-init", self.sac.alpha_init, 1.0), ("--target-entropy", self.sac.target_entropy, None),

@@ -98,10 +98,14 @@ def test_actor_delay_trains_only_the_critics_until_its_env_step():
     s0 = learner.init(jax.random.PRNGKey(0))
     buf = bandit_buffer()
     held, _ = run_updates(learner, s0, buf, 20)            # env_steps 0 < 1000: the actor waits
-    for a, b in zip(jax.tree.leaves(held.policy_params), jax.tree.leaves(s0.policy_params)):
-        np.testing.assert_array_equal(a, b)
+    for a, b in zip(jax.tree.leaves((held.policy_params, held.policy_opt)),
+                    jax.tree.leaves((s0.policy_params, s0.policy_opt))):
+        np.testing.assert_array_equal(a, b)   # Adam's moments and count wait too
     assert max(float(jnp.abs(a - b).max()) for a, b in zip(jax.tree.leaves(held.q_params),
                                                            jax.tree.leaves(s0.q_params))) > 0
+    auto = toy_learner(alpha=None, actor_delay_steps=1000)
+    a0 = auto.init(jax.random.PRNGKey(0))
+    assert float(run_updates(auto, a0, buf, 20)[0].log_alpha) == float(a0.log_alpha)  # a learned alpha waits
     moved, _ = run_updates(learner, s0.replace(env_steps=jnp.asarray(1000, jnp.int32)), buf, 20)
     assert max(float(jnp.abs(a - b).max()) for a, b in zip(jax.tree.leaves(moved.policy_params),
                                                            jax.tree.leaves(s0.policy_params))) > 0
@@ -288,6 +292,8 @@ def test_wrapper_keeps_the_true_last_observation_of_a_truncated_episode():
     (dict(algo="brax", sac=SACConfig(demo_fraction=0.1)), "--algo brax has no --demo-fraction"),
     (dict(sac=SACConfig(demo_fraction=1.5)), "--demo-fraction must be in"),
     (dict(sac=SACConfig(actor_delay_steps=-1)), "--actor-delay must be >= 0"),
+    (dict(total_steps=1000, epochs=1, sac=SACConfig(actor_delay_steps=1000)), "the actor would never train"),
+    (dict(sac=SACConfig(demo_steps=2**31)), "below 2\\*\\*31"),
     (dict(algo="brax", sac=SACConfig(actor_delay_steps=100)), "--algo brax has no --actor-delay"),
 ])
 def test_incompatible_options_are_one_line_errors(change, msg):

@@ -354,11 +354,11 @@ def _ranges(args) -> dict:
 
 
 def _ranges_note(args) -> str:
-    """`` (mass U(0.1, 0.8) kg, start yaw U(-3.14, 3.14) rad)`` for the report's headings."""
+    """``, mass U(0.1, 0.8) kg, start yaw U(-3.14, 3.14) rad`` for the report's headings."""
     units = {"mass_range_kg": ("mass", " kg"), "friction_range": ("friction", ""),
              "object_yaw_range_rad": ("start yaw", " rad")}
     parts = [f"{units[k][0]} U({lo:g}, {hi:g}){units[k][1]}" for k, (lo, hi) in _ranges(args).items()]
-    return f" ({', '.join(parts)})" if parts else ""
+    return "".join(f", {x}" for x in parts)
 
 
 def print_report(methods: list[Method], summaries: dict, episodes: int, physics: str, note: str = "") -> None:

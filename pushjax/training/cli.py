@@ -122,8 +122,8 @@ def parser() -> argparse.ArgumentParser:
     g.add_argument("--demo-steps", type=int, metavar="N",
                    help="scripted exploration only for the first N env steps (default 0: the whole run)")
     g.add_argument("--actor-delay", type=int, metavar="N",
-                   help="no actor updates for the first N env steps, critics only (default 0); for "
-                        "--init-from a policy-only checkpoint, whose critics start fresh")
+                   help="no actor (nor learned-alpha) updates for the first N env steps, prefill included: "
+                        "critics only (default 0); for --init-from a policy-only checkpoint, whose critics start fresh")
     g.add_argument("--algo", choices=("pushjax", "brax"), default=None,
                    help="pushjax: our learner, one compiled program (default); brax: Brax's sac.train, "
                         "the reference, for comparison")

@@ -235,10 +235,12 @@ class Learner:
                                                   s.normalizer, s.target_q_params, alpha, tr, k_critic)
         policy_params, policy_opt, actor_loss = self._step(self._actor_loss, s.policy_params, s.policy_opt,
                                                            s.normalizer, q_params, alpha, tr.obs, k_actor)
-        if self.sac.actor_delay_steps:  # critics only, for the first actor_delay_steps env steps
+        if self.sac.actor_delay_steps:  # critics only, for the first actor_delay_steps env steps;
+            # a learned alpha waits too (against a frozen actor its gradient keeps one sign)
             act = s.env_steps >= self.sac.actor_delay_steps
-            policy_params, policy_opt = jax.tree.map(lambda new, old: jnp.where(act, new, old),
-                                                     (policy_params, policy_opt), (s.policy_params, s.policy_opt))
+            policy_params, policy_opt, log_alpha, alpha_opt = jax.tree.map(
+                lambda new, old: jnp.where(act, new, old), (policy_params, policy_opt, log_alpha, alpha_opt),
+                (s.policy_params, s.policy_opt, s.log_alpha, s.alpha_opt))
         tau = self.sac.tau
         target = jax.tree.map(lambda t, q: (1 - tau) * t + tau * q, s.target_q_params, q_params)
         s = s.replace(policy_params=policy_params, q_params=q_params, target_q_params=target,
