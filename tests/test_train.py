@@ -417,3 +417,12 @@ def test_a_bad_object_yaw_range_is_one_line(capsys, bad):
     assert train.main(["--object-yaw-range", *bad, "--print-config"]) == 2
     err = capsys.readouterr().err.strip()
     assert "--object-yaw-range" in err and len(err.splitlines()) == 1
+
+
+def test_actor_delay_reaches_the_config_and_a_bad_one_is_one_line(capsys):
+    import train
+    assert train.main(["--actor-delay", "30000", "--print-config"]) == 0
+    assert json.loads(capsys.readouterr().out)["sac"]["actor_delay_steps"] == 30000
+    assert train.main(["--actor-delay", "3000000000", "--total-steps", "1000", "--print-config"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "--actor-delay" in err and len(err.splitlines()) == 1 and "Traceback" not in err
