@@ -240,6 +240,15 @@ class SACConfig:
     actor_delay_steps: int = 0
 
 
+def check_yaw_range(yaw_range, option: str) -> None:
+    """Raise ConfigError (one line naming ``option``) unless ``yaw_range`` = (LO, HI) rad is a
+    finite range with LO <= HI <= LO + 2 pi (train.py --object-yaw-range, eval.py --yaw-range)."""
+    lo, hi = yaw_range
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi <= lo + 2 * math.pi + 1e-3):
+        raise ConfigError(f"{option} takes LO HI (rad) with LO <= HI <= LO + 2 pi (e.g. -3.1416 3.1416: "
+                          f"every orientation), got {lo} {hi}")
+
+
 @dataclass(frozen=True)
 class TrainConfig:
     """A whole training run."""
@@ -279,10 +288,7 @@ class TrainConfig:
                 raise ConfigError(f"--family-count must be >= 1, got {self.env.family_count}")
             if self.env.family_seed < 0:
                 raise ConfigError(f"--family-seed must be >= 0, got {self.env.family_seed}")
-        lo, hi = self.env.randomization.object_yaw_range_rad
-        if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi <= lo + 2 * math.pi + 1e-3):
-            raise ConfigError(f"--object-yaw-range must be LO HI (rad) with LO <= HI <= LO + 2 pi (e.g. -3.1416 "
-                              f"3.1416: every orientation), got {lo} {hi}")
+        check_yaw_range(self.env.randomization.object_yaw_range_rad, "--object-yaw-range")
         if self.num_envs < 1:
             raise ConfigError(f"--num-envs must be >= 1, got {self.num_envs}")
         if self.epochs < 1:

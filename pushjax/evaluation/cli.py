@@ -159,10 +159,8 @@ def _policy_specs(args) -> list[str]:
         if rng is not None and not (lo_min < rng[0] <= rng[1] and math.isfinite(rng[1])):
             raise UsageError(f"{opt} takes LO HI with 0 < LO <= HI, got {rng[0]} {rng[1]}")
     if args.yaw_range is not None:
-        lo, hi = args.yaw_range
-        if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi <= lo + 2 * math.pi + 1e-3):
-            raise UsageError(f"--yaw-range takes LO HI (rad) with LO <= HI <= LO + 2 pi (e.g. -3.1416 3.1416: "
-                             f"every orientation), got {lo} {hi}")
+        from pushjax.config import check_yaw_range  # noqa: PLC0415
+        check_yaw_range(args.yaw_range, "--yaw-range")   # ConfigError: a one-line error
     specs = list(args.compare) if args.compare else [args.checkpoint or args.policy]
     if args.randomize_target and "scripted" not in specs:
         raise UsageError("--randomize-target sets the scripted pusher's targets; a checkpoint's task decides "
@@ -233,14 +231,9 @@ def _env_config(obj: ObjectSpec, task, args):
     with the ranges ``args`` gives (``--mass-range``, ``--friction-range``, ``--yaw-range``)."""
     from pushjax.config import EnvConfig, RandomizationConfig
 
-    ranges = {}
-    if args.mass_range:
-        ranges["mass_range_kg"] = tuple(args.mass_range)
-    if args.friction_range:
-        ranges["friction_range"] = tuple(args.friction_range)
-    physics = True if (obj.xml is None or ranges) else args.randomize_physics
-    if args.yaw_range:
-        ranges["object_yaw_range_rad"] = tuple(args.yaw_range)
+    ranges = {k: tuple(v) for k, v in _ranges(args).items()}
+    # a built-in object, or a mass / friction range given, randomizes the physics; a file keeps its own
+    physics = obj.xml is None or bool(args.mass_range or args.friction_range) or args.randomize_physics
     rand = RandomizationConfig(randomize_physics=physics, **ranges)
     if obj.xml is None:
         return EnvConfig(object_name=obj.name, task=task, randomization=rand)
