@@ -6,6 +6,8 @@
 # overlap the others' training, but their steps/s are not solo figures. Runs share a persistent
 # XLA compilation cache, so a run whose configuration differs only in --seed skips compiling
 # once the first has compiled (start it with a DELAY).
+# The tarball keeps RUN/last/learner_state.msgpack (~1 MB: critics and optimizers, for a later
+# --init-from that keeps them); replay buffers and tensorboard stay behind.
 set -u
 mkdir -p /tmp/runs
 export JAX_COMPILATION_CACHE_DIR=${JAXCACHE:-/tmp/jaxcache} JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS=1
@@ -55,4 +57,4 @@ if [ "${PARALLEL:-0}" = 1 ]; then
 fi
 kill $smi 2>/dev/null
 nvidia-smi --query-gpu=name,memory.used,memory.total --format=csv | tee -a $OUT/suite.log
-cd /tmp/runs && tar czf $OUT/runs.tar.gz --exclude='learner_state.msgpack' --exclude='replay.msgpack' --exclude='tensorboard' . && ls -la $OUT
+cd /tmp/runs && tar czf $OUT/runs.tar.gz --exclude='replay.msgpack' --exclude='tensorboard' . && ls -la $OUT
