@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Training runs on the GPU device, packed into one tarball under $OUT (the device tool returns at
 # most 8 files). Usage: [PARALLEL=1] bash bench/gpu_suite.sh NAME:DELAY:SECONDS:"train.py args" [...]
-# Each run: sleep DELAY; timeout SECONDS python3 train.py ARGS --out /tmp/runs/NAME --impl jax
+# Each run: sleep DELAY; timeout SECONDS python3 train.py ARGS --out /tmp/runs/NAME --impl auto
+# (IMPL="--impl jax" to force MJX-JAX; auto picks Warp where warp-lang is installed)
 # PARALLEL=1 starts the runs side by side on the one GPU (after their DELAY): their compiles
 # overlap the others' training, but their steps/s are not solo figures. Runs share a persistent
 # XLA compilation cache, so a run whose configuration differs only in --seed skips compiling
@@ -42,11 +43,11 @@ for spec in "$@"; do
   names+=("$name")
   echo "=== $name (after $delay s, $secs s): $args" | tee -a $OUT/suite.log
   if [ "${PARALLEL:-0}" = 1 ]; then
-    ( sleep "$delay"; timeout "$secs" python3 train.py $args ${IMPL:---impl jax} --quiet \
+    ( sleep "$delay"; timeout "$secs" python3 train.py $args ${IMPL:---impl auto} --quiet \
       --out /tmp/runs/$name > /tmp/runs/$name.log 2>&1 ) &
   else
     sleep "$delay"; start=$(date +%s)
-    timeout "$secs" python3 train.py $args ${IMPL:---impl jax} --quiet --out /tmp/runs/$name > /tmp/runs/$name.log 2>&1
+    timeout "$secs" python3 train.py $args ${IMPL:---impl auto} --quiet --out /tmp/runs/$name > /tmp/runs/$name.log 2>&1
     echo "rc=$? wall=$(( $(date +%s) - start ))s" | tee -a $OUT/suite.log
     summary "$name"
   fi

@@ -426,3 +426,15 @@ def test_actor_delay_reaches_the_config_and_a_bad_one_is_one_line(capsys):
     assert train.main(["--actor-delay", "3000000000", "--total-steps", "1000", "--print-config"]) == 2
     err = capsys.readouterr().err.strip()
     assert "--actor-delay" in err and len(err.splitlines()) == 1 and "Traceback" not in err
+
+
+def test_a_family_on_mjx_jax_gets_a_note_and_other_runs_none():
+    import dataclasses
+
+    from pushjax.training.cli import family_backend_note
+    family = TrainConfig(env=EnvConfig(object_family="train", family_count=30))
+    assert "--impl warp" in family_backend_note(family, "jax")
+    assert family_backend_note(family, "warp") is None
+    assert family_backend_note(TrainConfig(), "jax") is None
+    one = dataclasses.replace(family, env=dataclasses.replace(family.env, family_count=1))
+    assert family_backend_note(one, "jax") is None

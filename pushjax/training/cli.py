@@ -376,6 +376,17 @@ def interrupt_message(out: pathlib.Path | None) -> str:
             f"start again with another --out (or delete {out})")
 
 
+def family_backend_note(cfg, impl: str) -> str | None:
+    """A note for a family scene on MJX-JAX, else None. ``impl``: the resolved backend. MJX-JAX
+    has no broadphase: it runs every parked object's table and pusher pairs at every substep, so a
+    family of N shapes costs ~N times one object's collision work (BENCHMARKS.md, sixteenth
+    session: 30 shapes, 1024 envs, an H200: the first evaluation took 240-252 s)."""
+    if cfg.env.object_family is None or cfg.env.family_count < 2 or impl != "jax":
+        return None
+    return (f"note: a family of {cfg.env.family_count} shapes on MJX-JAX collides every parked shape "
+            "at every step (slow); --impl warp runs such scenes several times faster")
+
+
 def _train(args, cfg, out: pathlib.Path):
     """Set up JAX (compile cache, notes on stderr) and run ``sac.train``."""
     from pushjax.training import sac  # noqa: PLC0415
@@ -387,6 +398,11 @@ def _train(args, cfg, out: pathlib.Path):
     if jax.default_backend() == "cpu" and args.preset != "smoke" and cfg.total_steps > 100_000:
         print(f"note: no GPU found (JAX backend: cpu). {cfg.total_steps:,} steps will take a long time "
               "here; for a run of a few minutes use: python train.py --preset smoke", file=sys.stderr)
+    from pushjax.mjx_env import resolve_impl  # noqa: PLC0415
+
+    note = family_backend_note(cfg, resolve_impl(cfg.env.impl))
+    if note:
+        print(note, file=sys.stderr)
     print(f"run directory: {out}  (devices: {cfg.devices or jax.local_device_count()} x "
           f"{jax.devices()[0].device_kind}; reward {cfg.env.task.reward}; {cfg.num_envs} envs; "
           f"alpha {'auto' if cfg.sac.alpha is None else cfg.sac.alpha})", file=sys.stderr, flush=True)
