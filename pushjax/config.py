@@ -238,6 +238,13 @@ class SACConfig:
     # fine-tuning from a policy-only checkpoint (--init-from, pushjax.training.warm_start): the
     # critics start fresh, and an actor steered by untrained critics unlearns the warm policy.
     actor_delay_steps: int = 0
+    # Behaviour-cloning anchor (our addition, off: 0): with --init-from, the actor loss adds
+    # bc_weight * the mean squared distance (action units, each in [-1, 1]) between the actor's
+    # mode and the source actor's mode on the same minibatch observations (TD3+BC's term, with the
+    # frozen source policy as the data). It keeps a fine-tune near its source while fresh critics
+    # learn; the SAC terms (alpha * log pi - Q) are in reward units, so the weight is relative to
+    # the size of Q.
+    bc_weight: float = 0.0
 
 
 def check_yaw_range(yaw_range, option: str) -> None:
@@ -325,6 +332,11 @@ class TrainConfig:
         if not 0 <= self.sac.actor_delay_steps < self.total_steps:
             raise ConfigError(f"--actor-delay must be >= 0 env steps and below --total-steps ({self.total_steps}: "
                               f"the actor would never train), got {self.sac.actor_delay_steps}")
+        if not (math.isfinite(self.sac.bc_weight) and self.sac.bc_weight >= 0):
+            raise ConfigError(f"--bc-weight must be a finite number >= 0, got {self.sac.bc_weight}")
+        if self.sac.bc_weight and self.init_from is None:
+            raise ConfigError("--bc-weight anchors the actor to an --init-from checkpoint's policy: "
+                              "add --init-from CHECKPOINT, or drop --bc-weight")
         if max(self.sac.demo_steps, self.total_steps) >= 2**31:
             raise ConfigError("--total-steps and --demo-steps must be below 2**31 env steps (int32 step counters)")
         if self.algo == "brax":
@@ -332,7 +344,8 @@ class TrainConfig:
                 ("--alpha-init", self.sac.alpha_init, 1.0), ("--target-entropy", self.sac.target_entropy, None),
                 ("--weight-decay", self.sac.weight_decay, 0.0), ("--save-replay-buffer", self.save_replay_buffer, False),
                 ("--n-step", self.sac.n_step, 1), ("--demo-fraction", self.sac.demo_fraction, 0.0),
-                ("--init-from", self.init_from, None), ("--actor-delay", self.sac.actor_delay_steps, 0))
+                ("--init-from", self.init_from, None), ("--actor-delay", self.sac.actor_delay_steps, 0),
+                ("--bc-weight", self.sac.bc_weight, 0.0))
                 if value != default]
             if brax_lacks:
                 raise ConfigError(f"--algo brax has no {', '.join(brax_lacks)} (Brax's sac.train lacks "

@@ -295,6 +295,9 @@ def test_wrapper_keeps_the_true_last_observation_of_a_truncated_episode():
     (dict(total_steps=1000, epochs=1, sac=SACConfig(actor_delay_steps=1000)), "the actor would never train"),
     (dict(sac=SACConfig(demo_steps=2**31)), "below 2\\*\\*31"),
     (dict(algo="brax", sac=SACConfig(actor_delay_steps=100)), "--algo brax has no --actor-delay"),
+    (dict(sac=SACConfig(bc_weight=1.0)), "--bc-weight anchors the actor to an --init-from"),
+    (dict(init_from="x", sac=SACConfig(bc_weight=-1.0)), "--bc-weight must be a finite number >= 0"),
+    (dict(algo="brax", init_from="x", sac=SACConfig(bc_weight=1.0)), "--algo brax has no --init-from, --bc-weight"),
 ])
 def test_incompatible_options_are_one_line_errors(change, msg):
     with pytest.raises(ConfigError, match=msg):
@@ -336,3 +339,33 @@ def test_a_restored_buffer_ends_every_environments_newest_episode_and_loads_old_
     out = replay.restore_state(template, saved, envs_per_device=2, restore=ckpt.restore)
     assert np.asarray(out.data.last).tolist() == [[0, 0, 0, 0, 1, 1]] * 2
     assert np.array_equal(np.asarray(out.data.reward), np.asarray(two.data.reward))
+
+
+def _mode(learner, s, obs):
+    return np.asarray(learner.dist.mode(learner.nets.policy_network.apply(s.normalizer, s.policy_params, obs)))
+
+
+def test_bc_weight_holds_the_actor_at_its_anchor_while_plain_sac_moves_it():
+    buf, obs = bandit_buffer(), jnp.zeros((1, 2))
+    plain, anchored = toy_learner(), toy_learner(bc_weight=100.0)
+    s0 = anchored.init(jax.random.PRNGKey(0))
+    assert s0.anchor is not None and plain.init(jax.random.PRNGKey(0)).anchor is None
+    start = _mode(anchored, s0, obs)
+    free, _ = run_updates(plain, s0.replace(anchor=None), buf, 300)
+    held, _ = run_updates(anchored, s0, buf, 300)
+    moved_free = np.linalg.norm(_mode(plain, free, obs) - start)
+    moved_held = np.linalg.norm(_mode(anchored, held, obs) - start)
+    assert moved_free > 0.2 and moved_held < 0.25 * moved_free
+    for a, b in zip(jax.tree.leaves(held.anchor), jax.tree.leaves(s0.anchor)):
+        np.testing.assert_array_equal(a, b)   # the anchor itself never trains
+
+
+def test_a_learner_state_saved_before_the_anchor_existed_still_restores():
+    import flax.serialization
+
+    learner = toy_learner()
+    s0 = learner.init(jax.random.PRNGKey(0))
+    old = flax.serialization.to_state_dict(s0)
+    del old["anchor"]
+    back = lrn.restore_state(s0, old)
+    np.testing.assert_array_equal(jax.tree.leaves(back.q_params)[0], jax.tree.leaves(s0.q_params)[0])

@@ -2,6 +2,7 @@
 (bit-for-bit), CLI errors."""
 import json
 import math
+import pathlib
 
 import numpy as np
 import pytest
@@ -345,11 +346,15 @@ def test_scripted_exploration_drives_the_training_episodes_to_the_target(tmp_pat
 
 
 def test_init_from_starts_a_new_run_with_the_sources_networks(fixed_run, tmp_path):
-    """--init-from: a new run at step 0 whose actor and critics are the source's. 8 env steps
+    """--init-from: a new run at step 0 whose actor and critics are the source's (and, with
+    --bc-weight, whose anchor is the source's policy). 8 env steps
     stay below min_replay (16): no gradient update, so the networks must be unchanged."""
     from pushjax.training import sac
     d, _ = fixed_run
-    res = sac.train(tiny(0.2, 8, init_from=str(d / "last")), tmp_path, quiet=True)
+    import dataclasses
+    cfg = tiny(0.2, 8, init_from=str(d / "last"))
+    cfg = dataclasses.replace(cfg, sac=dataclasses.replace(cfg.sac, bc_weight=1.0))
+    res = sac.train(cfg, tmp_path, quiet=True)
     src, got = saved_learner_state(d / "last"), saved_learner_state(tmp_path / "last")
     assert int(src["grad_steps"]) > 0  # the source trained: a fresh seed-0 init would differ from it
     assert res.records[0]["env_steps"] == 0 and int(got["env_steps"]) == 8 and int(got["grad_steps"]) == 0
@@ -358,6 +363,8 @@ def test_init_from_starts_a_new_run_with_the_sources_networks(fixed_run, tmp_pat
         assert len(a) == len(b) > 0
         for x, y in zip(a, b):
             np.testing.assert_array_equal(x, y)
+    for x, y in zip(jax_leaves(src["policy_params"]), jax_leaves(got["anchor"]["1"])):
+        np.testing.assert_array_equal(x, y)   # --bc-weight's anchor: the source's policy
     warm = json.loads((tmp_path / "config.json").read_text())["warm_start"]
     assert warm["path"] == str(d / "last") and warm["carries"] == "learner" and warm["env_steps"] >= 120
 
@@ -419,10 +426,14 @@ def test_a_bad_object_yaw_range_is_one_line(capsys, bad):
     assert "--object-yaw-range" in err and len(err.splitlines()) == 1
 
 
-def test_actor_delay_reaches_the_config_and_a_bad_one_is_one_line(capsys):
+def test_actor_delay_and_bc_weight_reach_the_config_and_a_bad_delay_is_one_line(capsys):
     import train
     assert train.main(["--actor-delay", "30000", "--print-config"]) == 0
     assert json.loads(capsys.readouterr().out)["sac"]["actor_delay_steps"] == 30000
+    anyyaw = str(pathlib.Path(__file__).resolve().parent.parent / "checkpoints" / "contact_family_anyyaw")
+    assert train.main(["--bc-weight", "10", "--init-from", anyyaw,
+                       "--randomize-target", "--observe-object-yaw", "--print-config"]) == 0
+    assert json.loads(capsys.readouterr().out)["sac"]["bc_weight"] == 10.0
     assert train.main(["--actor-delay", "3000000000", "--total-steps", "1000", "--print-config"]) == 2
     err = capsys.readouterr().err.strip()
     assert "--actor-delay" in err and len(err.splitlines()) == 1 and "Traceback" not in err

@@ -124,6 +124,9 @@ def parser() -> argparse.ArgumentParser:
     g.add_argument("--actor-delay", type=int, metavar="N",
                    help="no actor (nor learned-alpha) updates for the first N env steps, prefill included: "
                         "critics only (default 0); for --init-from a policy-only checkpoint, whose critics start fresh")
+    g.add_argument("--bc-weight", type=float, metavar="W",
+                   help="with --init-from: add W x the squared distance between the actor's action and the "
+                        "source policy's to the actor loss (TD3+BC's term; default 0: off)")
     g.add_argument("--algo", choices=("pushjax", "brax"), default=None,
                    help="pushjax: our learner, one compiled program (default); brax: Brax's sac.train, "
                         "the reference, for comparison")
@@ -197,7 +200,8 @@ def build_config(args):
         n_step=pick(args.n_step, 1 if pick(args.algo, base.algo) == "brax" else sac_b.n_step),
         demo_fraction=pick(args.demo_fraction, sac_b.demo_fraction), demo_noise=pick(args.demo_noise, sac_b.demo_noise),
         demo_steps=pick(args.demo_steps, sac_b.demo_steps),
-        actor_delay_steps=pick(args.actor_delay, sac_b.actor_delay_steps))
+        actor_delay_steps=pick(args.actor_delay, sac_b.actor_delay_steps),
+        bc_weight=pick(args.bc_weight, sac_b.bc_weight))
     task = dataclasses.replace(
         task_b, reward=args.reward, failure_penalty=pick(args.failure_penalty, task_b.failure_penalty),
         success_bonus=pick(args.success_bonus, task_b.success_bonus),

@@ -15,7 +15,8 @@ environment steps. Each step:
 3. training only: inserts the transitions, updates the observation normalizer, and, once the
    buffer holds ``min_replay_size`` transitions, runs ``grad_updates_per_step`` SAC updates
    (entropy coefficient, clipped double-Q critics, actor (none in the first
-   ``actor_delay_steps`` env steps), Polyak target);
+   ``actor_delay_steps`` env steps; with ``bc_weight``, pulled toward the --init-from source's
+   actions), Polyak target);
 4. adds each finished episode's sums to ``stats`` (evaluation: the first episode of each
    environment only).
 
@@ -49,6 +50,7 @@ from brax.training.acme import running_statistics, specs
 from brax.training.agents.sac import networks as sac_networks
 
 from pushjax.config import ConfigError, SACConfig, TrainConfig
+from pushjax.training import checkpoint as ckpt
 from pushjax.training import replay
 from pushjax.training.networks import make_networks
 
@@ -69,6 +71,9 @@ class LearnerState(flax.struct.PyTreeNode):
     env_steps: jax.Array      # int32: environment steps trained on (all devices)
     grad_steps: jax.Array     # int32: gradient updates
     key: jax.Array
+    # (normalizer, policy params) of the --init-from source, frozen: the behaviour-cloning
+    # anchor (SACConfig.bc_weight > 0), else None (and absent from older learner states)
+    anchor: Any = None
 
 
 class EpisodeStats(NamedTuple):
@@ -180,7 +185,8 @@ class Learner:
                             log_alpha=log_alpha, policy_opt=self.opt.init(policy_params),
                             q_opt=self.opt.init(q_params), alpha_opt=self.opt.init(log_alpha),
                             normalizer=norm, env_steps=jnp.zeros((), jnp.int32),
-                            grad_steps=jnp.zeros((), jnp.int32), key=key)
+                            grad_steps=jnp.zeros((), jnp.int32), key=key,
+                            anchor=(norm, policy_params) if self.sac.bc_weight else None)
 
     def init_buffer(self) -> replay.ReplayBuffer:
         return replay.init(self.plan.capacity_per_device, self.obs_size, self.action_size)
@@ -209,12 +215,17 @@ class Learner:
         target = jax.lax.stop_gradient(tr.reward * self.sac.reward_scaling + tr.discount * self.sac.discount * next_v)
         return 0.5 * jnp.mean(jnp.square(q - target[:, None]))
 
-    def _actor_loss(self, policy_params, norm, q_params, alpha, obs, key):
+    def _actor_loss(self, policy_params, norm, q_params, alpha, obs, key, anchor):
         dp = self.nets.policy_network.apply(norm, policy_params, obs)
         raw = self.dist.sample_no_postprocessing(dp, key)
         logp = self.dist.log_prob(dp, raw)
         q = self.nets.q_network.apply(norm, q_params, obs, self.dist.postprocess(raw))
-        return jnp.mean(alpha * logp - jnp.min(q, axis=-1))
+        loss = jnp.mean(alpha * logp - jnp.min(q, axis=-1))
+        if self.sac.bc_weight:  # the behaviour-cloning anchor: stay near the source's actions
+            ref = jax.lax.stop_gradient(self.dist.mode(self.nets.policy_network.apply(*anchor, obs)))
+            gap = jnp.sum(jnp.square(self.dist.mode(dp) - ref), axis=-1)
+            loss = loss + self.sac.bc_weight * jnp.mean(gap)
+        return loss
 
     def _step(self, loss_fn, params, opt_state, *args):
         loss, grads = jax.value_and_grad(loss_fn)(params, *args)
@@ -234,7 +245,7 @@ class Learner:
         q_params, q_opt, critic_loss = self._step(self._critic_loss, s.q_params, s.q_opt, s.policy_params,
                                                   s.normalizer, s.target_q_params, alpha, tr, k_critic)
         policy_params, policy_opt, actor_loss = self._step(self._actor_loss, s.policy_params, s.policy_opt,
-                                                           s.normalizer, q_params, alpha, tr.obs, k_actor)
+                                                           s.normalizer, q_params, alpha, tr.obs, k_actor, s.anchor)
         if self.sac.actor_delay_steps:  # critics only, for the first actor_delay_steps env steps;
             # a learned alpha waits too (against a frozen actor its gradient keeps one sign)
             act = s.env_steps >= self.sac.actor_delay_steps
@@ -323,6 +334,14 @@ class Learner:
         (s, env_state, buf, stats), _ = jax.lax.scan(one_step, (s, env_state, buf, stats), None,
                                                      length=self.plan.steps_per_call)
         return s, env_state, buf, stats
+
+
+def restore_state(template: LearnerState, raw: dict) -> LearnerState:
+    """A saved learner state dict restored into ``template`` (``checkpoint.restore``); a state
+    saved before ``LearnerState.anchor`` existed restores into a run without the anchor."""
+    if template.anchor is None and "anchor" not in raw:
+        raw = {**raw, "anchor": None}
+    return ckpt.restore(template, raw, "learner state")
 
 
 def summarize(stats: EpisodeStats) -> dict:

@@ -135,13 +135,15 @@ def run(cfg: TrainConfig, devices: int, steps: int, epochs: int, resume, sink, *
     state = jax.jit(learner.init)(k_init)  # one program, not a few hundred eager ops
     buffer_r = lrn.replicate(learner.init_buffer(), devices)
     if resume is not None:
-        state = ckpt.restore(state, resume.learner_state, "learner state")
+        state = lrn.restore_state(state, resume.learner_state)
         if resume.replay_buffer is not None:  # saved by a run on the same number of devices
             buffer_r = replay.restore_state(jax.device_get(buffer_r), resume.replay_buffer, plan.envs_per_device,
                                             ckpt.restore)
         k_env = jax.random.fold_in(k_env, int(state.env_steps))  # fresh episodes, not a replay
     elif cfg.init_from is not None:  # fine-tuning: a new run with the networks of another
         state = warm_start.apply(jax.device_get(state), cfg.init_from, learner.learn_alpha)
+        if cfg.sac.bc_weight:  # the behaviour-cloning anchor: the source's policy, frozen
+            state = state.replace(anchor=(state.normalizer, state.policy_params))
     state_r = lrn.replicate(jax.tree.map(jnp.asarray, state), devices)
     buffer_r = jax.tree.map(jnp.asarray, buffer_r)
     jax.block_until_ready(buffer_r)
