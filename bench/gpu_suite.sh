@@ -2,7 +2,9 @@
 # Training runs on the GPU device, packed into one tarball under $OUT (the device tool returns at
 # most 8 files). Usage: [PARALLEL=1] bash bench/gpu_suite.sh NAME:DELAY:SECONDS:"train.py args" [...]
 # Each run: sleep DELAY; timeout SECONDS python3 train.py ARGS --out /tmp/runs/NAME --impl auto
-# (IMPL="--impl jax" to force MJX-JAX; auto picks Warp where warp-lang is installed)
+# (IMPL="--impl jax" to force MJX-JAX; auto picks Warp where warp-lang is installed). Until the
+# sixteenth session (2026-12-17) the default was --impl jax: BENCHMARKS.md commands of this script
+# without IMPL ran MJX-JAX.
 # PARALLEL=1 starts the runs side by side on the one GPU (after their DELAY): their compiles
 # overlap the others' training, but their steps/s are not solo figures. Runs share a persistent
 # XLA compilation cache, so a run whose configuration differs only in --seed skips compiling

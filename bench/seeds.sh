@@ -5,7 +5,8 @@
 # new); later seeds find the cache warm: their time to >= 95 % is the warm figure.
 # Usage: IMPL="--impl warp" bash bench/seeds.sh [SEEDS] [SECONDS_EACH] [extra train.py args]
 seeds=${1:-5}; secs=${2:-150}; shift $(( $# < 2 ? $# : 2 )); extra="$*"
-tag=$(echo "${IMPL:---impl jax}" | awk '{print $2}')
+export IMPL=${IMPL:---impl jax}   # MJX-JAX unless told (gpu_suite.sh alone defaults to auto)
+tag=$(echo "$IMPL" | awk '{print $2}')
 export JAXCACHE=/tmp/jaxcache-$tag
 specs=()
 for s in $(seq 0 $((seeds - 1))); do specs+=("$tag-s$s:0:$secs:--preset fast --seed $s $extra"); done

@@ -239,11 +239,12 @@ class SACConfig:
     # critics start fresh, and an actor steered by untrained critics unlearns the warm policy.
     actor_delay_steps: int = 0
     # Behaviour-cloning anchor (our addition, off: 0): with --init-from, the actor loss adds
-    # bc_weight * the mean squared distance (action units, each in [-1, 1]) between the actor's
-    # mode and the source actor's mode on the same minibatch observations (TD3+BC's term, with the
-    # frozen source policy as the data). It keeps a fine-tune near its source while fresh critics
-    # learn; the SAC terms (alpha * log pi - Q) are in reward units, so the weight is relative to
-    # the size of Q.
+    # bc_weight * the squared Euclidean distance between the actor's mode and the source actor's
+    # mode (tanh-squashed actions, each in [-1, 1]; summed over the 3 components, averaged over the
+    # minibatch observations): TD3+BC's term, with the frozen source policy (and its normalizer)
+    # as the data. It keeps a fine-tune near its source while fresh critics learn; the SAC terms
+    # (alpha * log pi - Q) are in reward units, so the weight is relative to the size of Q. The
+    # logged actor loss includes it.
     bc_weight: float = 0.0
 
 

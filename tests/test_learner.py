@@ -350,7 +350,13 @@ def test_bc_weight_holds_the_actor_at_its_anchor_while_plain_sac_moves_it():
     plain, anchored = toy_learner(), toy_learner(bc_weight=100.0)
     s0 = anchored.init(jax.random.PRNGKey(0))
     assert s0.anchor is not None and plain.init(jax.random.PRNGKey(0)).anchor is None
-    start = _mode(anchored, s0, obs)
+    # the live normalizer moves on in training; the anchor keeps the source's own
+    from brax.training.acme import running_statistics
+    shifted = jnp.asarray(np.random.default_rng(1).normal([0.8, -0.8], 0.3, (256, 2)), jnp.float32)
+    s0 = s0.replace(normalizer=running_statistics.update(s0.normalizer, shifted))
+    anchor_norm, anchor_policy = s0.anchor
+    start = np.asarray(anchored.dist.mode(anchored.nets.policy_network.apply(anchor_norm, anchor_policy, obs)))
+    assert np.linalg.norm(_mode(anchored, s0, obs) - start) > 0.05   # the shift shows at obs
     free, _ = run_updates(plain, s0.replace(anchor=None), buf, 300)
     held, _ = run_updates(anchored, s0, buf, 300)
     moved_free = np.linalg.norm(_mode(plain, free, obs) - start)

@@ -363,8 +363,8 @@ def test_init_from_starts_a_new_run_with_the_sources_networks(fixed_run, tmp_pat
         assert len(a) == len(b) > 0
         for x, y in zip(a, b):
             np.testing.assert_array_equal(x, y)
-    for x, y in zip(jax_leaves(src["policy_params"]), jax_leaves(got["anchor"]["1"])):
-        np.testing.assert_array_equal(x, y)   # --bc-weight's anchor: the source's policy
+    for x, y in zip(jax_leaves((src["normalizer"], src["policy_params"])), jax_leaves(got["anchor"])):
+        np.testing.assert_array_equal(x, y)   # --bc-weight's anchor: the source's normalizer and policy
     warm = json.loads((tmp_path / "config.json").read_text())["warm_start"]
     assert warm["path"] == str(d / "last") and warm["carries"] == "learner" and warm["env_steps"] >= 120
 

@@ -383,12 +383,13 @@ def interrupt_message(out: pathlib.Path | None) -> str:
 def family_backend_note(cfg, impl: str) -> str | None:
     """A note for a family scene on MJX-JAX, else None. ``impl``: the resolved backend. MJX-JAX
     has no broadphase: it runs every parked object's table and pusher pairs at every substep, so a
-    family of N shapes costs ~N times one object's collision work (BENCHMARKS.md, sixteenth
-    session: 30 shapes, 1024 envs, an H200: the first evaluation took 240-252 s)."""
+    family of N shapes costs ~N times one object's collision work (BENCHMARKS.md "A family of 30
+    shapes on MJX-JAX": three 30-shape runs on one H200 took 240-252 s for their first
+    evaluation; on Warp, ten-shape family runs trained at 2.7k-39k env steps/s)."""
     if cfg.env.object_family is None or cfg.env.family_count < 2 or impl != "jax":
         return None
     return (f"note: a family of {cfg.env.family_count} shapes on MJX-JAX collides every parked shape "
-            "at every step (slow); --impl warp runs such scenes several times faster")
+            "at every step (slow); MJX-Warp (--impl warp, pip install 'pushjax[warp]') prunes them")
 
 
 def _train(args, cfg, out: pathlib.Path):
@@ -404,7 +405,7 @@ def _train(args, cfg, out: pathlib.Path):
               "here; for a run of a few minutes use: python train.py --preset smoke", file=sys.stderr)
     from pushjax.mjx_env import resolve_impl  # noqa: PLC0415
 
-    note = family_backend_note(cfg, resolve_impl(cfg.env.impl))
+    note = cfg.env.object_family and family_backend_note(cfg, resolve_impl(cfg.env.impl))
     if note:
         print(note, file=sys.stderr)
     print(f"run directory: {out}  (devices: {cfg.devices or jax.local_device_count()} x "
