@@ -45,11 +45,14 @@ def test_scripted_report_schema(tmp_path, capsys):
     for key in ("mean_steps_success", "median_steps_success"):
         assert block[key] is None or isinstance(block[key], float)
     assert block["success_rate"] == 1.0  # the scripted pusher solves the block
+    lo, hi = block["success_ci95"]   # Wilson, 2 of 2: [0.34, 1]
+    assert lo == pytest.approx(0.3424, abs=1e-3) and hi == pytest.approx(1.0)
     assert 0.0 <= block["final_distance_m_mean"] < 0.02
     assert len(block["per_episode"]) == 2
     for png in ("success.png", "steps_histogram.png", "trace_scripted.png"):
         assert (out / png).stat().st_size > 1000
-    assert "block" in capsys.readouterr().out
+    out_text = capsys.readouterr().out
+    assert "block" in out_text and "95% CI" in out_text and " 0.34-1.00 " in out_text
 
 
 def test_scripted_pusher_with_random_targets(tmp_path, capsys, dummy_checkpoint):

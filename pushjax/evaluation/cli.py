@@ -360,14 +360,17 @@ def print_report(methods: list[Method], summaries: dict, episodes: int, physics:
         s = summaries[m.name]
         radius = m.task.success_radius_m * 100
         print(f"\n{m.name} ({m.spec}) on {physics}, {episodes} episodes per object{note}")
-        head = (f"{'object':<{ow}} {'success@' + format(radius, '.0f') + 'cm':>11} {'steps mean':>10} "
+        head = (f"{'object':<{ow}} {'success@' + format(radius, '.0f') + 'cm':>11} {'95% CI':>9} {'steps mean':>10} "
                 f"{'steps med':>9} {'final d2 [m]':>12} {'return':>9} {'toppled':>7} {'stalled':>7}")
         print(head)
         print("-" * len(head))
         for obj, r in s.items():
-            print(f"{obj:<{ow}} {r['success_rate']:>11.2f} {_fmt(r['mean_steps_success'], '.1f'):>10} "
+            ci = r.get("success_ci95")
+            ci = f"{ci[0]:.2f}-{ci[1]:.2f}" if ci else "-"
+            print(f"{obj:<{ow}} {r['success_rate']:>11.2f} {ci:>9} {_fmt(r['mean_steps_success'], '.1f'):>10} "
                   f"{_fmt(r['median_steps_success'], '.1f'):>9} {_fmt(r['final_distance_m_mean'], '.4f'):>12} "
                   f"{r['mean_return']:>9.2f} {r['toppled']:>7d} {r['stalled']:>7d}")
+        print("95% CI: the Wilson score interval of the success rate over the episodes")
         if any(r["toppled"] or r["stalled"] for r in s.values()):
             from pushjax.task import TOPPLED_TILT_RAD  # noqa: PLC0415 (imports mujoco: keeps --help fast)
             print(f"toppled: episodes in which the object lay on a side face at some step (tilt > "

@@ -31,6 +31,7 @@ import numpy as np
 
 
 from pushjax.config import EnvConfig
+from pushjax.evaluation.stats import wilson_interval
 
 TRACE_EPISODES = 3  # episodes per object whose full trace is kept (figures)
 # A time-out is "stalled" when the object stayed within STALL_MOVE_M of where it ended over the
@@ -288,6 +289,7 @@ def summarize(run: ObjectRun) -> dict:
     finite = final[np.isfinite(final)]
     return {
         "success_rate": float(np.mean([e.success for e in eps])) if n else 0.0,
+        "success_ci95": [round(x, 4) for x in wilson_interval(len(succ_steps), n)],  # Wilson score interval
         "mean_steps_success": float(np.mean(succ_steps)) if succ_steps else None,
         "median_steps_success": float(np.median(succ_steps)) if succ_steps else None,
         "final_distance_m_mean": float(finite.mean()) if finite.size else None,
