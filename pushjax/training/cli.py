@@ -385,7 +385,8 @@ def family_backend_note(cfg, impl: str) -> str | None:
     has no broadphase: it runs every parked object's table and pusher pairs at every substep, so a
     family of N shapes costs ~N times one object's collision work (BENCHMARKS.md "A family of 30
     shapes on MJX-JAX": three 30-shape runs on one H200 took 240-252 s for their first
-    evaluation; on Warp, ten-shape family runs trained at 2.7k-39k env steps/s)."""
+    evaluation; on Warp, ten-shape family runs trained at 2.7k-9.3k env steps/s sharing an H100,
+    39k alone)."""
     if cfg.env.object_family is None or cfg.env.family_count < 2 or impl != "jax":
         return None
     return (f"note: a family of {cfg.env.family_count} shapes on MJX-JAX collides every parked shape "
