@@ -370,7 +370,6 @@ def print_report(methods: list[Method], summaries: dict, episodes: int, physics:
             print(f"{obj:<{ow}} {r['success_rate']:>11.2f} {ci:>9} {_fmt(r['mean_steps_success'], '.1f'):>10} "
                   f"{_fmt(r['median_steps_success'], '.1f'):>9} {_fmt(r['final_distance_m_mean'], '.4f'):>12} "
                   f"{r['mean_return']:>9.2f} {r['toppled']:>7d} {r['stalled']:>7d}")
-        print("95% CI: the Wilson score interval of the success rate over the episodes")
         if any(r["toppled"] or r["stalled"] for r in s.values()):
             from pushjax.task import TOPPLED_TILT_RAD  # noqa: PLC0415 (imports mujoco: keeps --help fast)
             print(f"toppled: episodes in which the object lay on a side face at some step (tilt > "
@@ -380,6 +379,7 @@ def print_report(methods: list[Method], summaries: dict, episodes: int, physics:
         bad = [f"{o}: {r['nonfinite']} non-finite" for o, r in s.items() if r["nonfinite"]]
         if bad:
             print("note: " + "; ".join(bad) + " (physics diverged; counted as no success)")
+    print("95% CI: the Wilson score interval of the success rate over the episodes")
     if len(methods) > 1:
         objs = list(summaries[methods[0].name])
         names = [m.name for m in methods]
