@@ -449,3 +449,5 @@ def test_a_family_on_mjx_jax_gets_a_note_and_other_runs_none():
     assert family_backend_note(TrainConfig(), "jax") is None
     one = dataclasses.replace(family, env=dataclasses.replace(family.env, family_count=1))
     assert family_backend_note(one, "jax") is None
+    on_jax = dataclasses.replace(family, env=dataclasses.replace(family.env, impl="jax"))
+    assert "--impl warp" in family_backend_note(on_jax)   # the backend resolved from the config

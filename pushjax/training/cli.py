@@ -125,7 +125,7 @@ def parser() -> argparse.ArgumentParser:
                    help="no actor (nor learned-alpha) updates for the first N env steps, prefill included: "
                         "critics only (default 0); for --init-from a policy-only checkpoint, whose critics start fresh")
     g.add_argument("--bc-weight", type=float, metavar="W",
-                   help="with --init-from: add W x the squared distance between the actor's action and the "
+                   help="with --init-from: add W x the squared distance between the actor's mode action and the "
                         "source policy's to the actor loss (TD3+BC's term; default 0: off)")
     g.add_argument("--algo", choices=("pushjax", "brax"), default=None,
                    help="pushjax: our learner, one compiled program (default); brax: Brax's sac.train, "
@@ -380,14 +380,21 @@ def interrupt_message(out: pathlib.Path | None) -> str:
             f"start again with another --out (or delete {out})")
 
 
-def family_backend_note(cfg, impl: str) -> str | None:
-    """A note for a family scene on MJX-JAX, else None. ``impl``: the resolved backend. MJX-JAX
+def family_backend_note(cfg, impl: str | None = None) -> str | None:
+    """A note for a family scene on MJX-JAX, else None. ``impl``: the resolved backend (default:
+    ``resolve_impl(cfg.env.impl)``, only asked for a family scene). MJX-JAX
     has no broadphase: it runs every parked object's table and pusher pairs at every substep, so a
     family of N shapes costs ~N times one object's collision work (BENCHMARKS.md "A family of 30
     shapes on MJX-JAX": three 30-shape runs on one H200 took 240-252 s for their first
     evaluation; on Warp, ten-shape family runs trained at 2.7k-9.3k env steps/s sharing an H100,
     39k alone)."""
-    if cfg.env.object_family is None or cfg.env.family_count < 2 or impl != "jax":
+    if cfg.env.object_family is None or cfg.env.family_count < 2:
+        return None
+    if impl is None:
+        from pushjax.mjx_env import resolve_impl  # noqa: PLC0415
+
+        impl = resolve_impl(cfg.env.impl)
+    if impl != "jax":
         return None
     return (f"note: a family of {cfg.env.family_count} shapes on MJX-JAX collides every parked shape "
             "at every step (slow); MJX-Warp (--impl warp, pip install 'pushjax[warp]') prunes them")
@@ -404,9 +411,7 @@ def _train(args, cfg, out: pathlib.Path):
     if jax.default_backend() == "cpu" and args.preset != "smoke" and cfg.total_steps > 100_000:
         print(f"note: no GPU found (JAX backend: cpu). {cfg.total_steps:,} steps will take a long time "
               "here; for a run of a few minutes use: python train.py --preset smoke", file=sys.stderr)
-    from pushjax.mjx_env import resolve_impl  # noqa: PLC0415
-
-    note = cfg.env.object_family and family_backend_note(cfg, resolve_impl(cfg.env.impl))
+    note = family_backend_note(cfg)
     if note:
         print(note, file=sys.stderr)
     print(f"run directory: {out}  (devices: {cfg.devices or jax.local_device_count()} x "

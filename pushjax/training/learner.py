@@ -186,6 +186,8 @@ class Learner:
                             q_opt=self.opt.init(q_params), alpha_opt=self.opt.init(log_alpha),
                             normalizer=norm, env_steps=jnp.zeros((), jnp.int32),
                             grad_steps=jnp.zeros((), jnp.int32), key=key,
+                            # bc_weight: a placeholder of the anchor's shapes (the template of a
+                            # resume); pushjax_sac sets the source's after the warm start
                             anchor=(norm, policy_params) if self.sac.bc_weight else None)
 
     def init_buffer(self) -> replay.ReplayBuffer:
