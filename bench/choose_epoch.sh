@@ -6,7 +6,9 @@
 # mjcf/objects/val_set with Table 1's start yaws, and with every start yaw); picks.txt (the epochs
 # given, else the rule's pick: the highest lowest success over both validation tables, the mean
 # of both breaking ties); eval.{txt,json} and eval-anyyaw.{txt,json} (the picks on the evaluation
-# set: the five built-in objects and mjcf/objects/eval_set). EPISODES: per object (default 50).
+# set: the five built-in objects and mjcf/objects/eval_set). EPISODES: per object (default 50);
+# EVAL_EPISODES=N evaluates the picks with N episodes per object instead (50 cannot separate
+# 0.95 from 0.90: see eval.py's 95% interval).
 set -euo pipefail
 run=${1:?usage: bash bench/choose_epoch.sh RUN [EPISODES] [EPOCH ...]}; eps=${2:-50}; shift $(( $# < 2 ? $# : 2 ))
 [ -d "$run/epochs" ] || { echo "choose_epoch.sh: $run/epochs not found (train with --keep-epochs)" >&2; exit 2; }
@@ -31,7 +33,7 @@ PY
 fi
 echo "validation pick(s): ${picks[*]}" | tee "$out/picks.txt"
 ckpts=(); for e in "${picks[@]}"; do ckpts+=("$run/epochs/$e"); done
-ev="--objects block triangle circle hexagon square --object-xml mjcf/objects/eval_set/*.xml --episodes $eps --no-figures --quiet"
+ev="--objects block triangle circle hexagon square --object-xml mjcf/objects/eval_set/*.xml --episodes ${EVAL_EPISODES:-$eps} --no-figures --quiet"
 python eval.py --compare "${ckpts[@]}" $ev --json "$out/eval.json" --overwrite > "$out/eval.txt"
 python eval.py --compare "${ckpts[@]}" $ev $any --json "$out/eval-anyyaw.json" --overwrite > "$out/eval-anyyaw.txt"
 for f in "$out/eval.txt" "$out/eval-anyyaw.txt"; do echo "== $f"; sed -n '/^Success rates/,/^highest/p' "$f"; done
