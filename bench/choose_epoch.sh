@@ -36,4 +36,6 @@ ckpts=(); for e in "${picks[@]}"; do ckpts+=("$run/epochs/$e"); done
 ev="--objects block triangle circle hexagon square --object-xml mjcf/objects/eval_set/*.xml --episodes ${EVAL_EPISODES:-$eps} --no-figures --quiet"
 python eval.py --compare "${ckpts[@]}" $ev --json "$out/eval.json" --overwrite > "$out/eval.txt"
 python eval.py --compare "${ckpts[@]}" $ev $any --json "$out/eval-anyyaw.json" --overwrite > "$out/eval-anyyaw.txt"
-for f in "$out/eval.txt" "$out/eval-anyyaw.txt"; do echo "== $f"; sed -n '/^Success rates/,/^highest/p' "$f"; done
+for f in "$out/eval.txt" "$out/eval-anyyaw.txt"; do   # one pick: eval.py prints no comparison table
+  echo "== $f"; if grep -q '^Success rates' "$f"; then sed -n '/^Success rates/,/^highest/p' "$f"; else sed -n '/^object /,/^toppled/p' "$f"; fi
+done
