@@ -8,14 +8,17 @@
 # of both breaking ties); eval.{txt,json} and eval-anyyaw.{txt,json} (the picks on the evaluation
 # set: the five built-in objects and mjcf/objects/eval_set). EPISODES: per object (default 50);
 # EVAL_EPISODES=N evaluates the picks with N episodes per object instead (50 cannot separate
-# 0.95 from 0.90: see eval.py's 95% interval).
+# 0.95 from 0.90: see eval.py's 95% interval); VAL=DIR validates on DIR/*.xml instead of
+# mjcf/objects/val_set (mjcf/objects/val_large: 20 shapes, more L's and T's).
 set -euo pipefail
 run=${1:?usage: bash bench/choose_epoch.sh RUN [EPISODES] [EPOCH ...]}; eps=${2:-50}; shift $(( $# < 2 ? $# : 2 ))
 [ -d "$run/epochs" ] || { echo "choose_epoch.sh: $run/epochs not found (train with --keep-epochs)" >&2; exit 2; }
-run=$(cd "$run" && pwd); cd "$(dirname "$0")/.."   # eval.py and mjcf/ from the repository root
+valdir=${VAL:-$(dirname "$0")/../mjcf/objects/val_set}
+[ -d "$valdir" ] || { echo "choose_epoch.sh: VAL=$valdir is not a directory" >&2; exit 2; }
+valdir=$(cd "$valdir" && pwd); run=$(cd "$run" && pwd); cd "$(dirname "$0")/.."   # eval.py and mjcf/ from the repository root
 out=$run/choose; mkdir -p "$out"
 any="--yaw-range -3.1416 3.1416"
-val="--object-xml mjcf/objects/val_set/*.xml --episodes $eps --no-figures --quiet"
+val="--object-xml $valdir/*.xml --episodes $eps --no-figures --quiet"
 python eval.py --compare "$run"/epochs/* $val --json "$out/val.json" --overwrite > "$out/val.txt"
 python eval.py --compare "$run"/epochs/* $val $any --json "$out/val-anyyaw.json" --overwrite > "$out/val-anyyaw.txt"
 picks=("$@")

@@ -20,7 +20,8 @@ footprint's edge: irregular slivers) drawn again, the recommended one; ``eval`` 
 (longer, thinner, more sides, larger CoM offsets) with another seed, so an evaluation set is never
 a training draw; ``mjcf/objects/eval_set`` is ``eval`` seed 1, ``mjcf/objects/val_set`` (a
 validation set for choosing checkpoints, so that the evaluation set stays unseen) ``eval`` seed 3
-named ``val``. ``shapes.json`` also records each footprint's smallest width (``min_width_m``)
+named ``val``, ``mjcf/objects/val_large`` a larger one (20 shapes: four L's, four T's) ``eval`` seed 5
+named ``vl``. ``shapes.json`` also records each footprint's smallest width (``min_width_m``)
 and tipping margin (``com_margin_m``). Round objects are many-sided meshes: MJX has no
 cylinder-box collision.
 

@@ -244,3 +244,12 @@ def test_the_shipped_validation_set_is_the_eval_familys_seed_3_named_val():
     for s, same in zip(drawn, shapes.generate("eval", 10, 3)):
         assert (root / f"{s.name}.xml").read_text() == s.xml, s.name
         assert s.params == same.params  # the prefix names the shapes, it does not change them
+
+
+def test_the_larger_validation_set_is_the_eval_familys_seed_5_named_vl():
+    import pathlib
+    root = pathlib.Path(__file__).parents[1] / "mjcf/objects/val_large"
+    drawn = shapes.generate("eval", 20, 5, prefix="vl")
+    assert sorted(p.stem for p in root.glob("*.xml")) == [s.name for s in drawn]
+    for s in drawn:
+        assert (root / f"{s.name}.xml").read_text() == s.xml, s.name
