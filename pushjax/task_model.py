@@ -51,6 +51,33 @@ def end_of_step(res: task.StepResult, obs, qpos, qvel, xp) -> StepEnd:
                    success=success, failure=failure, nonfinite=~finite, terminal=success | failure | ~finite)
 
 
+# Home postures already solved, by arm and start pose (see ``home_posture``).
+_HOME_POSTURES: dict[str, np.ndarray] = {}
+
+
+def home_posture(kin: PandaKinematics, start_xy_m, height_m: float, yaw_rad: float) -> np.ndarray:
+    """Joint angles (rad, (7,)) that put the pusher at ``start_xy_m`` (m, base frame), ``height_m``
+    above the table, at yaw ``yaw_rad``: 60 IK iterations from the ready posture.
+
+    Solved once per arm and pose and then reused: the eager ``fori_loop`` compiles a new XLA
+    program on every call (its body closes over ``kin``), and an evaluation builds one
+    ``TaskModel`` per object and checkpoint; 180 of them (eval.py --compare, 9 checkpoints x 20
+    objects) exhausted the CPU's memory maps (vm.max_map_count) and crashed the process."""
+    import hashlib  # noqa: PLC0415
+
+    h = hashlib.sha1()
+    for a in (*dataclasses.astuple(kin), start_xy_m, height_m, yaw_rad):
+        for leaf in (a if isinstance(a, tuple) else (a,)):
+            arr = np.ascontiguousarray(np.asarray(leaf, dtype=np.float64))
+            h.update(str(arr.shape).encode() + arr.tobytes())
+    key = h.hexdigest()
+    if key not in _HOME_POSTURES:
+        start = jnp.array([*start_xy_m, height_m])
+        _HOME_POSTURES[key] = np.asarray(kin.solve(jnp.asarray(READY_Q), start, yaw_rad, jnp.asarray(READY_Q),
+                                                   iterations=60))
+    return _HOME_POSTURES[key].copy()
+
+
 class TaskModel:
     """What both simulators share: scene, kinematics, home posture, nominal physics."""
 
@@ -69,10 +96,8 @@ class TaskModel:
         self.servo_lead_s = np.asarray(-m.actuator_biasprm[arm, 2] / m.actuator_gainprm[arm, 0])
         self.rest_height = object_rest_height(m, self.ids)
         self.nominal_friction = object_nominal_friction(m, self.ids)
-        h = self.task_cfg.pusher_height_m
-        start = jnp.array([*self.task_cfg.pusher_start_xy_m, h])
-        self.q_home = np.asarray(self.kin.solve(jnp.asarray(READY_Q), start, self.task_cfg.neutral_yaw_rad,
-                                                jnp.asarray(READY_Q), iterations=60))
+        self.q_home = home_posture(self.kin, self.task_cfg.pusher_start_xy_m, self.task_cfg.pusher_height_m,
+                                   self.task_cfg.neutral_yaw_rad)
 
     @staticmethod
     def _build_scene(cfg: EnvConfig) -> Scene:

@@ -70,3 +70,26 @@ def test_the_robot_cli_renders_only_for_the_simulated_camera():
     assert not renders(["run", "--robot=franka"]) and not renders(["calibrate", "--robot=franka"])
     assert renders(["run", "--perception", "truth", "--perception", "camera"])   # argparse keeps the last
     assert not renders([]) and renders(["run", "--out", "calibrate"])
+
+
+def test_the_home_posture_is_solved_once_per_arm_and_pose(monkeypatch):
+    """An evaluation builds one TaskModel per object and checkpoint; each eager IK solve
+    compiled a new program, and 180 of them exhausted the process's memory maps."""
+    from pushjax import task_model
+    from pushjax.config import EnvConfig
+    from pushjax.ik import PandaKinematics
+
+    calls = []
+    solve = PandaKinematics.solve
+    monkeypatch.setattr(PandaKinematics, "solve", lambda self, *a, **k: calls.append(1) or solve(self, *a, **k))
+    monkeypatch.setattr(task_model, "_HOME_POSTURES", {})
+    first = task_model.TaskModel(EnvConfig(object_name="block"))
+    second = task_model.TaskModel(EnvConfig(object_name="triangle"))
+    assert len(calls) == 1
+    np.testing.assert_array_equal(first.q_home, second.q_home)
+    moved = TaskConfig(pusher_start_xy_m=(0.45, 0.3))
+    third = task_model.TaskModel(EnvConfig(object_name="block", task=moved))
+    assert len(calls) == 2 and not np.allclose(third.q_home, first.q_home)
+    start = np.array([*TaskConfig().pusher_start_xy_m, TaskConfig().pusher_height_m])
+    direct = solve(first.kin, task_model.READY_Q, start, 0.0, task_model.READY_Q, iterations=60)
+    np.testing.assert_allclose(first.q_home, np.asarray(direct), atol=1e-6)
