@@ -14,13 +14,15 @@ set -euo pipefail
 run=${1:?usage: bash bench/choose_epoch.sh RUN [EPISODES] [EPOCH ...]}; eps=${2:-50}; shift $(( $# < 2 ? $# : 2 ))
 [ -d "$run/epochs" ] || { echo "choose_epoch.sh: $run/epochs not found (train with --keep-epochs)" >&2; exit 2; }
 valdir=${VAL:-$(dirname "$0")/../mjcf/objects/val_set}
-[ -d "$valdir" ] || { echo "choose_epoch.sh: VAL=$valdir is not a directory" >&2; exit 2; }
+[ -d "$valdir" ] || { echo "choose_epoch.sh: validation set $valdir is not a directory" >&2; exit 2; }
 valdir=$(cd "$valdir" && pwd); run=$(cd "$run" && pwd); cd "$(dirname "$0")/.."   # eval.py and mjcf/ from the repository root
 out=$run/choose; mkdir -p "$out"
 any="--yaw-range -3.1416 3.1416"
-val="--object-xml $valdir/*.xml --episodes $eps --no-figures --quiet"
-python eval.py --compare "$run"/epochs/* $val --json "$out/val.json" --overwrite > "$out/val.txt"
-python eval.py --compare "$run"/epochs/* $val $any --json "$out/val-anyyaw.json" --overwrite > "$out/val-anyyaw.txt"
+shopt -s nullglob; valxml=("$valdir"/*.xml); shopt -u nullglob
+[ ${#valxml[@]} -gt 0 ] || { echo "choose_epoch.sh: no *.xml in $valdir" >&2; exit 2; }
+val=(--object-xml "${valxml[@]}" --episodes "$eps" --no-figures --quiet)
+python eval.py --compare "$run"/epochs/* "${val[@]}" --json "$out/val.json" --overwrite > "$out/val.txt"
+python eval.py --compare "$run"/epochs/* "${val[@]}" $any --json "$out/val-anyyaw.json" --overwrite > "$out/val-anyyaw.txt"
 picks=("$@")
 if [ ${#picks[@]} -eq 0 ]; then
   picks=($(python - "$out" <<'PY'
@@ -34,7 +36,7 @@ print(tables[0][best]["checkpoint"].rstrip("/").split("/")[-1])
 PY
   ))
 fi
-echo "validation pick(s): ${picks[*]}" | tee "$out/picks.txt"
+echo "validation pick(s): ${picks[*]} (validation: $valdir, $eps episodes; evaluation: ${EVAL_EPISODES:-$eps} episodes)" | tee "$out/picks.txt"
 ckpts=(); for e in "${picks[@]}"; do ckpts+=("$run/epochs/$e"); done
 ev="--objects block triangle circle hexagon square --object-xml mjcf/objects/eval_set/*.xml --episodes ${EVAL_EPISODES:-$eps} --no-figures --quiet"
 python eval.py --compare "${ckpts[@]}" $ev --json "$out/eval.json" --overwrite > "$out/eval.txt"

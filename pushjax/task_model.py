@@ -60,14 +60,17 @@ def home_posture(kin: PandaKinematics, start_xy_m, height_m: float, yaw_rad: flo
     above the table, at yaw ``yaw_rad``: 60 IK iterations from the ready posture.
 
     Solved once per arm and pose and then reused: the eager ``fori_loop`` compiles a new XLA
-    program on every call (its body closes over ``kin``), and an evaluation builds one
-    ``TaskModel`` per object and checkpoint; 180 of them (eval.py --compare, 9 checkpoints x 20
+    program on every call (its body is a new closure each time) and JAX keeps each one; an
+    evaluation builds one ``TaskModel`` per object and checkpoint, and 180 of them (eval.py --compare, 9 checkpoints x 20
     objects) exhausted the CPU's memory maps (vm.max_map_count) and crashed the process."""
     import hashlib  # noqa: PLC0415
 
     h = hashlib.sha1()
-    for a in (*dataclasses.astuple(kin), start_xy_m, height_m, yaw_rad):
-        for leaf in (a if isinstance(a, tuple) else (a,)):
+    fields = [(f.name, getattr(kin, f.name)) for f in dataclasses.fields(kin)]
+    for name, a in (*fields, ("start_xy_m", np.asarray(start_xy_m, float)), ("height_m", height_m), ("yaw_rad", yaw_rad)):
+        leaves = a if isinstance(a, tuple) else (a,)
+        h.update(f"{name}:{len(leaves)};".encode())
+        for leaf in leaves:
             arr = np.ascontiguousarray(np.asarray(leaf, dtype=np.float64))
             h.update(str(arr.shape).encode() + arr.tobytes())
     key = h.hexdigest()

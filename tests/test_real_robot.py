@@ -82,3 +82,20 @@ def test_bad_command(sim):
 def test_franka_without_franky_names_the_extra():
     with pytest.raises(RobotError, match=r"pip install pushjax\[franka\]"):
         FrankaRobot("172.16.0.2")
+
+
+def test_episode_resets_solve_the_start_pose_with_one_compiled_program(core, monkeypatch):
+    """Eager IK compiled (and kept) a new program per episode; jitted, it traces once."""
+    import jax
+
+    from pushjax.ik import PandaKinematics
+
+    calls = []
+    solve = PandaKinematics.solve
+    monkeypatch.setattr(PandaKinematics, "solve", lambda self, *a, **k: calls.append(1) or solve(self, *a, **k))
+    r = SimFranka(core=core)
+    for i in range(3):
+        p = r.reset_episode(jax.random.PRNGKey(i))
+        q = r.read_joints()
+        np.testing.assert_allclose(q, np.asarray(core.start_q(np.asarray(p.pusher_xy))), atol=1e-5)
+    assert len(calls) == 1 + 3  # one trace inside jit, then the three eager reference solves above

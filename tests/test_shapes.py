@@ -1,5 +1,6 @@
 """pushjax.shapes: procedural objects that load, rest on the table and follow their family."""
 import dataclasses
+import json
 
 import mujoco
 import numpy as np
@@ -251,5 +252,7 @@ def test_the_larger_validation_set_is_the_eval_familys_seed_5_named_vl():
     root = pathlib.Path(__file__).parents[1] / "mjcf/objects/val_large"
     drawn = shapes.generate("eval", 20, 5, prefix="vl")
     assert sorted(p.stem for p in root.glob("*.xml")) == [s.name for s in drawn]
-    for s in drawn:
+    for s, same in zip(drawn, shapes.generate("eval", 20, 5)):
         assert (root / f"{s.name}.xml").read_text() == s.xml, s.name
+        assert s.params == same.params
+    assert json.loads((root / "shapes.json").read_text()) == json.loads(json.dumps(shapes._index(drawn)))

@@ -1,5 +1,6 @@
 """The shared task layer: the end-of-step function both envs call, and a robot path without
 Brax or MJX."""
+import dataclasses
 import subprocess
 import sys
 
@@ -90,6 +91,13 @@ def test_the_home_posture_is_solved_once_per_arm_and_pose(monkeypatch):
     moved = TaskConfig(pusher_start_xy_m=(0.45, 0.3))
     third = task_model.TaskModel(EnvConfig(object_name="block", task=moved))
     assert len(calls) == 2 and not np.allclose(third.q_home, first.q_home)
+    other_arm = dataclasses.replace(first.kin, site_pos=first.kin.site_pos + np.array([0.0, 0.0, 0.01]))
+    cfg = TaskConfig()
+    shifted = task_model.home_posture(other_arm, cfg.pusher_start_xy_m, cfg.pusher_height_m, cfg.neutral_yaw_rad)
+    assert len(calls) == 3 and not np.allclose(shifted, first.q_home)
+    first.q_home[:] = 0.0  # a caller's copy: the memo keeps its own
+    np.testing.assert_array_equal(task_model.TaskModel(EnvConfig(object_name="circle")).q_home, second.q_home)
+    assert len(calls) == 3
     start = np.array([*TaskConfig().pusher_start_xy_m, TaskConfig().pusher_height_m])
-    direct = solve(first.kin, task_model.READY_Q, start, 0.0, task_model.READY_Q, iterations=60)
-    np.testing.assert_allclose(first.q_home, np.asarray(direct), atol=1e-6)
+    direct = solve(second.kin, task_model.READY_Q, start, 0.0, task_model.READY_Q, iterations=60)
+    np.testing.assert_allclose(second.q_home, np.asarray(direct), atol=1e-6)
