@@ -402,10 +402,12 @@ def test_compare_names_the_checkpoint_with_the_highest_lowest_success(capsys):
     assert [line.split()[1:] for line in out.splitlines() if line.startswith("lowest")] == [["0.50", "0.80", "0.80"]]
 
 
-def test_shipped_any_yaw_checkpoint_pushes_from_turned_starts():
-    """checkpoints/contact_family_anyyaw (trained with --object-yaw-range -pi pi) on C MuJoCo:
-    the block started 2-3 rad from Table 1's yaws, random targets (BENCHMARKS.md: the Table 1
-    policy scores 0.30 on the block from any start yaw)."""
+@pytest.mark.parametrize("name", ["contact_family_anyyaw", "contact_family_ft30"])
+def test_shipped_any_yaw_checkpoint_pushes_from_turned_starts(name):
+    """checkpoints/contact_family_anyyaw and its 30-shape fine-tune contact_family_ft30 (both
+    trained with --object-yaw-range -pi pi) on C MuJoCo: the block started 2-3 rad from Table 1's
+    yaws, random targets (BENCHMARKS.md: the Table 1 policy scores 0.30 on the block from any
+    start yaw)."""
     import pathlib
 
     import jax
@@ -415,7 +417,7 @@ def test_shipped_any_yaw_checkpoint_pushes_from_turned_starts():
     from pushjax.mujoco_env import MujocoPushEnv
     from pushjax.policy import load_policy
 
-    pol = load_policy(pathlib.Path(__file__).resolve().parent.parent / "checkpoints" / "contact_family_anyyaw")
+    pol = load_policy(pathlib.Path(__file__).resolve().parent.parent / "checkpoints" / name)
     task = pol.checkpoint.config.env.task
     assert pol.checkpoint.config.env.randomization.object_yaw_range_rad == (-3.1416, 3.1416)
     env = MujocoPushEnv(EnvConfig(task=task, randomization=RandomizationConfig(object_yaw_range_rad=(2.0, 3.0))))
