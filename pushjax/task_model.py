@@ -9,6 +9,7 @@ neither Brax nor MJX, so the robot path does not pull them in.
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 from typing import Any, NamedTuple
 
 import jax
@@ -51,6 +52,20 @@ def end_of_step(res: task.StepResult, obs, qpos, qvel, xp) -> StepEnd:
                    success=success, failure=failure, nonfinite=~finite, terminal=success | failure | ~finite)
 
 
+def digest(*parts) -> str:
+    """SHA1 of arrays (dtype, shape, bytes), nested tuples / lists of them and anything else by
+    ``repr``: a key for what a compiled function or a solved result depends on."""
+    h = hashlib.sha1()
+    for p in parts:
+        if isinstance(p, np.ndarray):
+            h.update(str(p.dtype).encode() + str(p.shape).encode() + np.ascontiguousarray(p).tobytes())
+        elif isinstance(p, (tuple, list)):
+            h.update(digest(*p).encode())
+        else:
+            h.update(repr(p).encode())
+    return h.hexdigest()
+
+
 # Home postures already solved, by arm and start pose (see ``home_posture``).
 _HOME_POSTURES: dict[str, np.ndarray] = {}
 
@@ -61,19 +76,10 @@ def home_posture(kin: PandaKinematics, start_xy_m, height_m: float, yaw_rad: flo
 
     Solved once per arm and pose and then reused: the eager ``fori_loop`` compiles a new XLA
     program on every call (its body is a new closure each time) and JAX keeps each one; an
-    evaluation builds one ``TaskModel`` per object and checkpoint, and 180 of them (eval.py --compare, 9 checkpoints x 20
-    objects) exhausted the CPU's memory maps (vm.max_map_count) and crashed the process."""
-    import hashlib  # noqa: PLC0415
-
-    h = hashlib.sha1()
-    fields = [(f.name, getattr(kin, f.name)) for f in dataclasses.fields(kin)]
-    for name, a in (*fields, ("start_xy_m", np.asarray(start_xy_m, float)), ("height_m", height_m), ("yaw_rad", yaw_rad)):
-        leaves = a if isinstance(a, tuple) else (a,)
-        h.update(f"{name}:{len(leaves)};".encode())
-        for leaf in leaves:
-            arr = np.ascontiguousarray(np.asarray(leaf, dtype=np.float64))
-            h.update(str(arr.shape).encode() + arr.tobytes())
-    key = h.hexdigest()
+    evaluation builds one ``TaskModel`` per object and checkpoint, and 180 of them (eval.py
+    --compare, 9 checkpoints x 20 objects) exhausted the CPU's memory maps (vm.max_map_count)
+    and crashed the process."""
+    key = digest(dataclasses.astuple(kin), np.asarray(start_xy_m, float), float(height_m), float(yaw_rad))
     if key not in _HOME_POSTURES:
         start = jnp.array([*start_xy_m, height_m])
         _HOME_POSTURES[key] = np.asarray(kin.solve(jnp.asarray(READY_Q), start, yaw_rad, jnp.asarray(READY_Q),
