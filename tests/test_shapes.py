@@ -162,7 +162,7 @@ def test_unknown_family_is_a_one_line_error(capsys, tmp_path):
     assert e.value.code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "invalid choice: 'blobs'" in err[0]
-    assert "'train', 'train-stratified', 'train-stable', 'eval'" in err[0]
+    assert "'train', 'train-stratified', 'train-stable', 'train-broad', 'eval'" in err[0]
     with pytest.raises(shapes.ShapeFamilyError, match="unknown object family 'blobs'"):
         shapes.family("blobs")
 
@@ -256,3 +256,24 @@ def test_the_larger_validation_set_is_the_eval_familys_seed_5_named_vl():
         assert (root / f"{s.name}.xml").read_text() == s.xml, s.name
         assert s.params == same.params
     assert json.loads((root / "shapes.json").read_text()) == json.loads(json.dumps(shapes._index(drawn)))
+
+
+@pytest.mark.parametrize("name", [n for n in shapes.FAMILIES if n != "eval"])
+def test_every_training_family_lies_inside_the_evaluation_ranges(name):
+    # The evaluation set must be drawn from wider ranges than any training family (issue 17), so
+    # that no training family can contain it: every range of a training family inside eval's.
+    train, ev = shapes.FAMILIES[name], shapes.FAMILIES["eval"]
+    for field in ("box_aspect", "footprint_area_m2", "polygon_sides", "polygon_radius_m",
+                  "arm_length_m", "arm_width_m"):
+        (lo, hi), (elo, ehi) = getattr(train, field), getattr(ev, field)
+        assert elo <= lo <= hi <= ehi, (name, field)
+    assert train.com_offset_m <= ev.com_offset_m and train.irregular_jitter <= ev.irregular_jitter
+    assert train.stream != ev.stream
+
+
+def test_train_broad_reaches_longer_and_thinner_compounds_than_train_stable():
+    broad, stable = (shapes.generate(n, 30, 0) for n in ("train-broad", "train-stable"))
+    arms = lambda ss: max(s.params["arm_m"] for s in ss if s.kind in ("L", "T"))  # noqa: E731
+    widths = lambda ss: min(s.params["width_m"] for s in ss if s.kind in ("L", "T"))  # noqa: E731
+    assert arms(broad) > 0.09 > 0.08 >= arms(stable)
+    assert widths(broad) < 0.025 <= widths(stable)
