@@ -462,3 +462,51 @@ def test_yaw_range_turns_the_evaluated_objects_and_is_reported(tmp_path):
     assert reps["table1"]["ranges"] == {} and reps["turned"]["ranges"] == {"object_yaw_range_rad": [1.2, 1.2]}
     ep = {k: r["objects"]["square"]["per_episode"][0] for k, r in reps.items()}
     assert ep["table1"]["return"] != pytest.approx(ep["turned"]["return"], abs=1e-3)
+
+
+def _stop_on_second_run(monkeypatch, exc):
+    """MujocoRunner.run raises ``exc`` on its second (policy, object) run."""
+    from pushjax.evaluation import runner as R
+
+    real, calls = R.MujocoRunner.run, []
+
+    def run(self, *a, **k):
+        calls.append(k.get("object_name"))
+        if len(calls) == 2:
+            raise exc
+        return real(self, *a, **k)
+
+    monkeypatch.setattr(R.MujocoRunner, "run", run)
+
+
+def test_an_interrupted_evaluation_keeps_the_finished_runs(tmp_path, capsys, monkeypatch):
+    from pushjax.cli_args import EXIT_INTERRUPTED
+
+    _stop_on_second_run(monkeypatch, KeyboardInterrupt())
+    js = tmp_path / "r.json"
+    rc = main(["--policy", "scripted", "--objects", "block", "square", "--episodes", "2", "--json", str(js),
+               "--no-figures", "--quiet"])
+    assert rc == EXIT_INTERRUPTED and not js.exists()
+    part = tmp_path / "r.partial.json"
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"eval.py: interrupted; the 1 finished (policy, object) runs are in {part}"]
+    rep = json.loads(part.read_text())
+    assert rep["partial"] and (rep["runs_done"], rep["runs_total"]) == (1, 2)
+    block = rep["methods"]["scripted"]["block"]
+    assert block["episodes"] == 2 and len(block["per_episode"]) == 2 and block["success_rate"] == 1.0
+
+
+def test_a_crashed_evaluation_keeps_the_finished_runs_in_the_figures_directory(tmp_path, capsys, monkeypatch):
+    _stop_on_second_run(monkeypatch, RuntimeError("LLVM compilation error: Cannot allocate memory"))
+    out = tmp_path / "figs"
+    with pytest.raises(RuntimeError, match="LLVM"):
+        main(["--policy", "scripted", "--objects", "block", "square", "--episodes", "1", "--out", str(out), "--quiet"])
+    assert "stopped by RuntimeError; the 1 finished (policy, object) runs are in" in capsys.readouterr().err
+    assert list(json.loads((out / "partial.json").read_text())["methods"]["scripted"]) == ["block"]
+
+
+def test_a_finished_evaluation_leaves_no_partial_file(tmp_path):
+    js, out = tmp_path / "r.json", tmp_path / "figs"
+    assert main(["--policy", "scripted", "--objects", "block", "--episodes", "1", "--out", str(out),
+                 "--json", str(js), "--quiet"]) == 0
+    assert js.exists() and not (tmp_path / "r.partial.json").exists() and not (out / "partial.json").exists()

@@ -91,7 +91,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help="MJX physics implementation for --backend mjx (default auto: warp if installed)")
     out = p.add_argument_group("output")
     add_out(out, what="figure directory (default runs/eval-<timestamp>)")
-    out.add_argument("--json", metavar="FILE", help="write the report as JSON (atomically, only on success)")
+    out.add_argument("--json", metavar="FILE", help="write the report as JSON (atomically, only on success; while the evaluation "
+                     "runs, each finished (policy, object) run is kept in FILE's stem + .partial.json, or "
+                     "in --out's partial.json without --json, so a crash or Ctrl-C loses only the run it was in)")
     out.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     out.add_argument("--video", metavar="FILE.mp4",
                      help="render episodes of the first object on C MuJoCo (camera 'overview') to an mp4, or to an "
@@ -145,7 +147,7 @@ def main(argv: list[str] | None = None) -> int:
     except OSError as exc:  # unwritable output paths and the like
         return _fail(f"{exc.strerror or exc}: {exc.filename}" if getattr(exc, "filename", None) else first_line(exc))
     except KeyboardInterrupt:
-        print(f"{PROG}: interrupted; nothing written", file=sys.stderr)
+        print(f"{PROG}: interrupted; nothing written", file=sys.stderr)  # before the evaluation began
         return EXIT_INTERRUPTED
 
 
@@ -293,6 +295,7 @@ def run(args) -> int:
     total = len(methods) * len(objects) * args.episodes
     bar = tqdm(total=total, unit="ep", desc="eval", disable=True if args.quiet else None, file=sys.stderr)
     results: dict[str, list] = {}
+    partial = partial_path(json_path, out_dir)
     try:
         for m in methods:
             results[m.name] = []
@@ -301,8 +304,18 @@ def run(args) -> int:
                 cfg = _env_config(obj, m.task, args)
                 results[m.name].append(sim.run(m.policy, cfg, args.seed, args.episodes, progress=bar,
                                                object_name=obj.name))
-    finally:
+                if partial is not None:
+                    write_partial(partial, args, results, len(methods) * len(objects))
+    except BaseException as exc:  # noqa: BLE001 (re-raised: only says where the finished runs are)
         bar.close()
+        done = sum(len(v) for v in results.values())
+        kept = f"the {done} finished (policy, object) runs are in {partial}" if done and partial else "nothing written"
+        if isinstance(exc, KeyboardInterrupt):
+            print(f"{PROG}: interrupted; {kept}", file=sys.stderr)
+            return EXIT_INTERRUPTED
+        print(f"{PROG}: stopped by {type(exc).__name__}; {kept}", file=sys.stderr)
+        raise
+    bar.close()
 
     summaries = {m: {r.object_name: R.summarize(r) for r in runs} for m, runs in results.items()}
     print_report(methods, summaries, args.episodes, physics, _ranges_note(args))
@@ -330,7 +343,33 @@ def run(args) -> int:
                               time.perf_counter() - t_start)
         atomic_write_json(json_path, report)
         print(f"json: {json_path}")
+    if partial is not None:
+        partial.unlink(missing_ok=True)  # the full report (or the printed tables) replaces it
     return 0
+
+
+def partial_path(json_path: pathlib.Path | None, out_dir: pathlib.Path | None) -> pathlib.Path | None:
+    """Where the finished (policy, object) runs are kept while an evaluation goes on, so that an
+    interrupted or crashed evaluation loses only the run it was in: ``REPORT.partial.json``
+    beside ``--json REPORT.json``, else ``partial.json`` in the figures' directory; None with
+    neither (``--no-figures`` and no ``--json``). Removed when the evaluation finishes."""
+    if json_path is not None:
+        return json_path.with_name(json_path.stem + ".partial.json")
+    return None if out_dir is None else out_dir / "partial.json"
+
+
+def write_partial(path: pathlib.Path, args, results: dict, runs_total: int) -> None:
+    """The summaries of the (policy, object) runs finished so far (the report's per-object
+    metrics, with every episode), written atomically after each run."""
+    from pushjax.evaluation import runner as R  # noqa: PLC0415
+
+    done = sum(len(v) for v in results.values())
+    atomic_write_json(path, {
+        "partial": True, "runs_done": done, "runs_total": runs_total,
+        "episodes_per_object": int(args.episodes), "seed": int(args.seed), "ranges": _ranges(args),
+        "methods": {m: {r.object_name: R.summarize(r) for r in runs} for m, runs in results.items()},
+        "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+    })
 
 
 # --- reporting ------------------------------------------------------------------------------
