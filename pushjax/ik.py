@@ -13,6 +13,7 @@ pitch fixed) with yaw ``neutral_yaw + theta``. Units: metres, radians.
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import jax
@@ -139,17 +140,45 @@ class PandaKinematics:
     def solve(self, q0, target_p, target_yaw, q_home, *, iterations: int = 3,
               damping: float = 1e-2, posture_gain: float = 0.1):
         """Joint targets (7,) moving the pusher site to ``target_p`` pointing down with
-        ``target_yaw`` (world yaw, rad), starting from ``q0``. Fixed iteration count (jit)."""
-        target_R = down_rotation(target_yaw, jnp)
-        def body(_, q):
-            r = self._residual(q, target_p, target_R)          # current minus target
-            J = jax.jacfwd(self._residual)(q, target_p, target_R)
-            return dls_update(J, -r, q, q_home, damping, posture_gain, self.q_lower, self.q_upper, jnp)
+        ``target_yaw`` (world yaw, rad), starting from ``q0``. Fixed iteration count (jit).
 
-        return jax.lax.fori_loop(0, iterations, body, q0)
+        One compiled program per chain structure and iteration count (``_solve`` takes the
+        kinematics as an argument, not as constants), so eager calls from any ``TaskModel`` or
+        robot reuse it: an eager ``fori_loop`` over a new closure compiles, and JAX keeps, a new
+        program on every call (~410 memory maps each on CPU; 180 of them exhausted
+        vm.max_map_count in an ``eval.py --compare`` run, NOTES.md, seventeenth session)."""
+        return _solve(self, q0, target_p, target_yaw, q_home, iterations, damping, posture_gain)
 
     def pose_error(self, q, target_p, target_yaw):
         """(position error m, orientation error rad) of q against a down-pointing target."""
         p, R = self.fk(q)
         ang = rotation_angle(R, down_rotation(target_yaw, jnp), jnp)
         return jnp.linalg.norm(p - target_p), ang
+
+
+def _flatten(kin: PandaKinematics):
+    """The chain's arrays are leaves; its structure (which bodies carry which joint) is static."""
+    return ((kin.body_pos, kin.body_rot, kin.joint_axis, kin.joint_pos, kin.site_pos, kin.site_rot,
+             kin.q_lower, kin.q_upper), kin.joint_index)
+
+
+def _unflatten(joint_index, leaves) -> PandaKinematics:
+    body_pos, body_rot, joint_axis, joint_pos, site_pos, site_rot, q_lower, q_upper = leaves
+    return PandaKinematics(body_pos, body_rot, joint_index, joint_axis, joint_pos, site_pos, site_rot,
+                           q_lower, q_upper)
+
+
+jax.tree_util.register_pytree_node(PandaKinematics, _flatten, _unflatten)
+
+
+@functools.partial(jax.jit, static_argnums=(5,))
+def _solve(kin: PandaKinematics, q0, target_p, target_yaw, q_home, iterations: int, damping, posture_gain):
+    """``PandaKinematics.solve``: ``iterations`` damped-least-squares steps (``dls_update``)."""
+    target_R = down_rotation(target_yaw, jnp)
+
+    def body(_, q):
+        r = kin._residual(q, target_p, target_R)          # current minus target
+        J = jax.jacfwd(kin._residual)(q, target_p, target_R)
+        return dls_update(J, -r, q, q_home, damping, posture_gain, kin.q_lower, kin.q_upper, jnp)
+
+    return jax.lax.fori_loop(0, iterations, body, q0)

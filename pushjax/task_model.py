@@ -66,25 +66,12 @@ def digest(*parts) -> str:
     return h.hexdigest()
 
 
-# Home postures already solved, by arm and start pose (see ``home_posture``).
-_HOME_POSTURES: dict[str, np.ndarray] = {}
-
-
 def home_posture(kin: PandaKinematics, start_xy_m, height_m: float, yaw_rad: float) -> np.ndarray:
     """Joint angles (rad, (7,)) that put the pusher at ``start_xy_m`` (m, base frame), ``height_m``
-    above the table, at yaw ``yaw_rad``: 60 IK iterations from the ready posture.
-
-    Solved once per arm and pose and then reused: the eager ``fori_loop`` compiles a new XLA
-    program on every call (its body is a new closure each time) and JAX keeps each one; an
-    evaluation builds one ``TaskModel`` per object and checkpoint, and 180 of them (eval.py
-    --compare, 9 checkpoints x 20 objects) exhausted the CPU's memory maps (vm.max_map_count)
-    and crashed the process."""
-    key = digest(dataclasses.astuple(kin), np.asarray(start_xy_m, float), float(height_m), float(yaw_rad))
-    if key not in _HOME_POSTURES:
-        start = jnp.array([*start_xy_m, height_m])
-        _HOME_POSTURES[key] = np.asarray(kin.solve(jnp.asarray(READY_Q), start, yaw_rad, jnp.asarray(READY_Q),
-                                                   iterations=60))
-    return _HOME_POSTURES[key].copy()
+    above the table, at yaw ``yaw_rad``: 60 IK iterations from the ready posture (one compiled
+    program for every arm and pose: ``PandaKinematics.solve``)."""
+    start = jnp.array([*start_xy_m, height_m])
+    return np.array(kin.solve(jnp.asarray(READY_Q), start, yaw_rad, jnp.asarray(READY_Q), iterations=60))
 
 
 class TaskModel:

@@ -84,18 +84,16 @@ def test_franka_without_franky_names_the_extra():
         FrankaRobot("172.16.0.2")
 
 
-def test_episode_resets_solve_the_start_pose_with_one_compiled_program(core, monkeypatch):
-    """Eager IK compiled (and kept) a new program per episode; jitted, it traces once."""
+def test_episode_resets_solve_the_start_pose_with_one_compiled_program(core):
+    """Eager IK compiled (and kept) a new program per episode; now every reset reuses one."""
     import jax
 
-    from pushjax.ik import PandaKinematics
+    from pushjax import ik
 
-    calls = []
-    solve = PandaKinematics.solve
-    monkeypatch.setattr(PandaKinematics, "solve", lambda self, *a, **k: calls.append(1) or solve(self, *a, **k))
     r = SimFranka(core=core)
-    for i in range(3):
+    r.reset_episode(jax.random.PRNGKey(0))
+    programs = ik._solve._cache_size()
+    for i in range(1, 4):
         p = r.reset_episode(jax.random.PRNGKey(i))
-        q = r.read_joints()
-        np.testing.assert_allclose(q, np.asarray(core.start_q(np.asarray(p.pusher_xy))), atol=1e-5)
-    assert len(calls) == 1 + 3  # one trace inside jit, then the three eager reference solves above
+        np.testing.assert_allclose(r.read_joints(), np.asarray(core.start_q(np.asarray(p.pusher_xy))), atol=1e-5)
+    assert ik._solve._cache_size() == programs

@@ -4,6 +4,7 @@ import dataclasses
 import subprocess
 import sys
 
+import jax.numpy as jnp
 import numpy as np
 
 from pushjax import contact, task
@@ -73,31 +74,22 @@ def test_the_robot_cli_renders_only_for_the_simulated_camera():
     assert not renders([]) and renders(["run", "--out", "calibrate"])
 
 
-def test_the_home_posture_is_solved_once_per_arm_and_pose(monkeypatch):
-    """An evaluation builds one TaskModel per object and checkpoint; each eager IK solve
-    compiled a new program, and 180 of them exhausted the process's memory maps."""
-    from pushjax import task_model
+def test_every_arm_and_pose_shares_one_compiled_ik_program():
+    """An evaluation builds one TaskModel per object and checkpoint; each eager IK solve once
+    compiled (and JAX kept) a new program, and 180 of them exhausted the process's memory maps."""
+    from pushjax import ik, task_model
     from pushjax.config import EnvConfig
-    from pushjax.ik import PandaKinematics
 
-    calls = []
-    solve = PandaKinematics.solve
-    monkeypatch.setattr(PandaKinematics, "solve", lambda self, *a, **k: calls.append(1) or solve(self, *a, **k))
-    monkeypatch.setattr(task_model, "_HOME_POSTURES", {})
     first = task_model.TaskModel(EnvConfig(object_name="block"))
+    programs = ik._solve._cache_size()
     second = task_model.TaskModel(EnvConfig(object_name="triangle"))
-    assert len(calls) == 1
     np.testing.assert_array_equal(first.q_home, second.q_home)
-    moved = TaskConfig(pusher_start_xy_m=(0.45, 0.3))
-    third = task_model.TaskModel(EnvConfig(object_name="block", task=moved))
-    assert len(calls) == 2 and not np.allclose(third.q_home, first.q_home)
+    moved = task_model.TaskModel(EnvConfig(object_name="block", task=TaskConfig(pusher_start_xy_m=(0.45, 0.3))))
+    assert not np.allclose(moved.q_home, first.q_home)
     other_arm = dataclasses.replace(first.kin, site_pos=first.kin.site_pos + np.array([0.0, 0.0, 0.01]))
     cfg = TaskConfig()
     shifted = task_model.home_posture(other_arm, cfg.pusher_start_xy_m, cfg.pusher_height_m, cfg.neutral_yaw_rad)
-    assert len(calls) == 3 and not np.allclose(shifted, first.q_home)
-    first.q_home[:] = 0.0  # a caller's copy: the memo keeps its own
-    np.testing.assert_array_equal(task_model.TaskModel(EnvConfig(object_name="circle")).q_home, second.q_home)
-    assert len(calls) == 3
-    start = np.array([*TaskConfig().pusher_start_xy_m, TaskConfig().pusher_height_m])
-    direct = solve(second.kin, task_model.READY_Q, start, 0.0, task_model.READY_Q, iterations=60)
-    np.testing.assert_allclose(second.q_home, np.asarray(direct), atol=1e-6)
+    assert not np.allclose(shifted, first.q_home)  # the arm is an argument: its values count
+    assert ik._solve._cache_size() == programs
+    p, _ = other_arm.fk(jnp.asarray(shifted))
+    np.testing.assert_allclose(np.asarray(p), [*cfg.pusher_start_xy_m, cfg.pusher_height_m], atol=1e-4)

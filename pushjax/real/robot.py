@@ -122,12 +122,8 @@ class SimFranka:
     def reset_episode(self, key) -> randomization.EpisodeParams:
         """Draw an episode as the simulation does (``randomization.draw_episode``) and reset to it."""
         import jax
-        if getattr(self, "_start_q", None) is None:
-            # jit once per robot: an eager IK solve (a fori_loop) compiles a new program on every
-            # call, and JAX keeps each one (one per episode; see task_model.home_posture).
-            self._start_q = jax.jit(self.core.start_q)
         p = jax.tree.map(np.asarray, self.core.episode(key))
-        q = np.asarray(self._start_q(p.pusher_xy))
+        q = np.asarray(self.core.start_q(p.pusher_xy))  # one compiled IK program (PandaKinematics.solve)
         self.reset_to(q, p.object_xy, float(p.object_yaw), p.target_xy, float(p.mass), float(p.friction))
         self.params = p
         return p
