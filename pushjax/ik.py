@@ -142,11 +142,12 @@ class PandaKinematics:
         """Joint targets (7,) moving the pusher site to ``target_p`` pointing down with
         ``target_yaw`` (world yaw, rad), starting from ``q0``. Fixed iteration count (jit).
 
-        One compiled program per chain structure and iteration count (``_solve`` takes the
-        kinematics as an argument, not as constants), so eager calls from any ``TaskModel`` or
-        robot reuse it: an eager ``fori_loop`` over a new closure compiles, and JAX keeps, a new
-        program on every call (~410 memory maps each on CPU; 180 of them exhausted
-        vm.max_map_count in an ``eval.py --compare`` run, NOTES.md, seventeenth session)."""
+        One compiled program per chain structure, iteration count and argument dtypes
+        (``_solve`` takes the kinematics as an argument, not as constants), so eager calls from
+        any ``TaskModel`` or robot reuse it: an eager ``fori_loop`` over a new closure compiles,
+        and JAX keeps, a new program on every call (~410 memory maps each on CPU; about 160 of
+        them exhausted vm.max_map_count in an ``eval.py --compare`` run of 180 objects x
+        checkpoints, NOTES.md, seventeenth session)."""
         return _solve(self, q0, target_p, target_yaw, q_home, iterations, damping, posture_gain)
 
     def pose_error(self, q, target_p, target_yaw):
@@ -156,19 +157,10 @@ class PandaKinematics:
         return jnp.linalg.norm(p - target_p), ang
 
 
-def _flatten(kin: PandaKinematics):
-    """The chain's arrays are leaves; its structure (which bodies carry which joint) is static."""
-    return ((kin.body_pos, kin.body_rot, kin.joint_axis, kin.joint_pos, kin.site_pos, kin.site_rot,
-             kin.q_lower, kin.q_upper), kin.joint_index)
-
-
-def _unflatten(joint_index, leaves) -> PandaKinematics:
-    body_pos, body_rot, joint_axis, joint_pos, site_pos, site_rot, q_lower, q_upper = leaves
-    return PandaKinematics(body_pos, body_rot, joint_index, joint_axis, joint_pos, site_pos, site_rot,
-                           q_lower, q_upper)
-
-
-jax.tree_util.register_pytree_node(PandaKinematics, _flatten, _unflatten)
+# A pytree: the chain's arrays are leaves, its structure (which bodies carry which joint) is static.
+jax.tree_util.register_dataclass(
+    PandaKinematics, meta_fields=["joint_index"],
+    data_fields=["body_pos", "body_rot", "joint_axis", "joint_pos", "site_pos", "site_rot", "q_lower", "q_upper"])
 
 
 @functools.partial(jax.jit, static_argnums=(5,))

@@ -16,8 +16,9 @@ Kinds (every object 4 cm tall, standing on the table, body origin at the footpri
 Families (``FAMILIES``): ``train`` draws from moderate ranges; ``train-stratified`` from the same
 ranges, each kind's sizes spread over them (``ShapeFamily.stratified``); ``train-stable`` is
 ``train-stratified`` with every shape that topples (its CoM within ``min_com_margin_m`` of its
-footprint's edge: irregular slivers) drawn again, the recommended one; ``train-broad`` the same
-kind of draw from broader ranges, still inside eval's (longer and thinner L's and T's); ``eval`` from wider ones
+footprint's edge: irregular slivers) drawn again, the recommended one; ``train-broad`` is
+stratified with the same tipping limit from broader ranges still inside eval's (every size range,
+the CoM offset and the jitter; L's and T's longer and thinner); ``eval`` from wider ones
 (longer, thinner, more sides, larger CoM offsets) with another seed, so an evaluation set is never
 a training draw; ``mjcf/objects/eval_set`` is ``eval`` seed 1, ``mjcf/objects/val_set`` (a
 validation set for choosing checkpoints, so that the evaluation set stays unseen) ``eval`` seed 3
@@ -99,11 +100,15 @@ FAMILIES = {
     # train-stratified without the shapes that topple (tipping margin < 5 mm drawn again): the
     # recommended training family.
     "train-stable": dataclasses.replace(_TRAIN, stratified=True, stream=2, min_com_margin_m=0.005),
-    # Broader training ranges, each strictly inside eval's (eval stays wider at both ends of every
-    # range but the polygon's fewest sides): L / T arms to 9.5 cm and widths to 2.3 cm, where
-    # eval reaches 10 cm and 2.2 cm. Added in the eighteenth session (2026-12-17) after policies
-    # trained on train-stable (arms to 8 cm, widths to 2.5 cm) forgot the evaluation set's long
-    # and thin L's (NOTES.md). Stratified, with train-stable's tipping limit; its own stream.
+    # Broader training ranges, each inside eval's (eval is wider at both ends, except the lower
+    # ends of box aspect, polygon sides and arm length, which match): L / T arms to 9.5 cm and
+    # widths to 2.3 cm, where eval reaches 10 cm and 2.2 cm; box aspect, footprint area, polygon
+    # radius, jitter and CoM offset broadened too. Added in the eighteenth session (2026-12-17)
+    # after policies trained on train-stable (arms to 8 cm, widths to 2.5 cm) forgot the
+    # evaluation set's L's (NOTES.md). It still contains neither: eval03_L's arms are 9.9 cm (3.9
+    # cm wide), eval08_L is 2.2 cm wide (6.4 cm arms), and stratification pairs the longest arms
+    # with the thinnest widths, so it draws no long-and-wide or short-and-thin L. Stratified,
+    # with train-stable's tipping limit; its own stream.
     "train-broad": ShapeFamily(kinds=KINDS, box_aspect=(1.0, 2.75), footprint_area_m2=(0.0022, 0.0055),
                                polygon_sides=(3, 7), polygon_radius_m=(0.029, 0.048), irregular_jitter=0.25,
                                arm_length_m=(0.05, 0.095), arm_width_m=(0.023, 0.038), com_offset_m=0.0125,

@@ -145,8 +145,9 @@ def test_unknown_object_name(tmp_path, capsys):
     assert "donut" in err and "triangle" in err
 
 
-def test_no_partial_json_when_a_late_step_fails(tmp_path, capsys, monkeypatch):
-    """A failure after the episodes ran (here: writing figures) leaves no JSON behind."""
+def test_a_late_failure_writes_no_report_and_keeps_the_finished_runs(tmp_path, capsys, monkeypatch):
+    """A failure after the episodes ran (here: writing figures) leaves no report JSON behind, and
+    its one-line error says where the finished runs are."""
     from pushjax.evaluation import figures
 
     def broken(*a, **k):
@@ -154,8 +155,11 @@ def test_no_partial_json_when_a_late_step_fails(tmp_path, capsys, monkeypatch):
 
     monkeypatch.setattr(figures, "write_all", broken)
     js = tmp_path / "r.json"
-    _check_error(capsys, main(["--policy", "scripted", "--objects", "block", "--episodes", "1",
-                               "--out", str(tmp_path / "figs"), "--json", str(js), "--quiet"]), js)
+    err = _check_error(capsys, main(["--policy", "scripted", "--objects", "block", "--episodes", "1",
+                                     "--out", str(tmp_path / "figs"), "--json", str(js), "--quiet"]), js)
+    part = tmp_path / "r.partial.json"
+    assert err.endswith(f"success.png; the 1 finished (policy, object) run is in {part}")
+    assert json.loads(part.read_text())["methods"]["scripted"]["objects"]["block"]["episodes"] == 1
 
 
 def test_mjx_matches_mujoco(tmp_path):
@@ -464,15 +468,15 @@ def test_yaw_range_turns_the_evaluated_objects_and_is_reported(tmp_path):
     assert ep["table1"]["return"] != pytest.approx(ep["turned"]["return"], abs=1e-3)
 
 
-def _stop_on_second_run(monkeypatch, exc):
-    """MujocoRunner.run raises ``exc`` on its second (policy, object) run."""
+def _stop_on_run(monkeypatch, exc, n=2):
+    """MujocoRunner.run raises ``exc`` on its ``n``-th (policy, object) run."""
     from pushjax.evaluation import runner as R
 
     real, calls = R.MujocoRunner.run, []
 
     def run(self, *a, **k):
         calls.append(k.get("object_name"))
-        if len(calls) == 2:
+        if len(calls) == n:
             raise exc
         return real(self, *a, **k)
 
@@ -482,31 +486,57 @@ def _stop_on_second_run(monkeypatch, exc):
 def test_an_interrupted_evaluation_keeps_the_finished_runs(tmp_path, capsys, monkeypatch):
     from pushjax.cli_args import EXIT_INTERRUPTED
 
-    _stop_on_second_run(monkeypatch, KeyboardInterrupt())
+    _stop_on_run(monkeypatch, KeyboardInterrupt())
     js = tmp_path / "r.json"
-    rc = main(["--policy", "scripted", "--objects", "block", "square", "--episodes", "2", "--json", str(js),
+    rc = main(["--compare", "scripted", "scripted", "--objects", "block", "--episodes", "2", "--json", str(js),
                "--no-figures", "--quiet"])
     assert rc == EXIT_INTERRUPTED and not js.exists()
     part = tmp_path / "r.partial.json"
     err = capsys.readouterr().err.strip().splitlines()
-    assert err == [f"eval.py: interrupted; the 1 finished (policy, object) runs are in {part}"]
+    assert err == [f"eval.py: interrupted; the 1 finished (policy, object) run is in {part}"]
     rep = json.loads(part.read_text())
     assert rep["partial"] and (rep["runs_done"], rep["runs_total"]) == (1, 2)
-    block = rep["methods"]["scripted"]["block"]
+    assert rep["checkpoints"] == ["scripted", "scripted"] and rep["backend"] == "mujoco"
+    block = rep["methods"]["scripted"]["objects"]["block"]
     assert block["episodes"] == 2 and len(block["per_episode"]) == 2 and block["success_rate"] == 1.0
 
 
-def test_a_crashed_evaluation_keeps_the_finished_runs_in_the_figures_directory(tmp_path, capsys, monkeypatch):
-    _stop_on_second_run(monkeypatch, RuntimeError("LLVM compilation error: Cannot allocate memory"))
+def test_an_evaluation_interrupted_in_its_first_run_says_nothing_was_written(tmp_path, capsys, monkeypatch):
+    _stop_on_run(monkeypatch, KeyboardInterrupt(), n=1)
+    main(["--policy", "scripted", "--objects", "block", "--episodes", "1", "--out", str(tmp_path), "--quiet"])
+    assert capsys.readouterr().err.strip().splitlines() == ["eval.py: interrupted; no report written"]
+    assert not (tmp_path / "partial.json").exists()
+
+
+def test_a_crashed_evaluation_keeps_the_finished_runs_in_the_figures_directory(tmp_path, monkeypatch):
+    _stop_on_run(monkeypatch, RuntimeError("LLVM compilation error: Cannot allocate memory"))
     out = tmp_path / "figs"
-    with pytest.raises(RuntimeError, match="LLVM"):
+    with pytest.raises(RuntimeError, match="LLVM") as e:
         main(["--policy", "scripted", "--objects", "block", "square", "--episodes", "1", "--out", str(out), "--quiet"])
-    assert "stopped by RuntimeError; the 1 finished (policy, object) runs are in" in capsys.readouterr().err
-    assert list(json.loads((out / "partial.json").read_text())["methods"]["scripted"]) == ["block"]
+    assert e.value.__notes__ == [f"the 1 finished (policy, object) run is in {out / 'partial.json'}"]
+    assert list(json.loads((out / "partial.json").read_text())["methods"]["scripted"]["objects"]) == ["block"]
 
 
-def test_a_finished_evaluation_leaves_no_partial_file(tmp_path):
+def test_an_earlier_partial_file_is_kept_without_overwrite(tmp_path, capsys):
+    part = tmp_path / "r.partial.json"
+    part.write_text('{"partial": true}')
+    js = tmp_path / "r.json"
+    err = _check_error(capsys, main(["--policy", "scripted", "--objects", "block", "--episodes", "1",
+                                     "--json", str(js), "--no-figures", "--quiet"]), js)
+    assert "earlier, interrupted evaluation" in err and "--overwrite" in err
+    assert part.read_text() == '{"partial": true}'
+
+
+@pytest.mark.parametrize("where", ["json", "out", "neither"])
+def test_a_finished_evaluation_removes_its_partial_file(tmp_path, monkeypatch, where):
+    from pushjax.evaluation import cli
+
+    written, write = [], cli.write_partial
+    monkeypatch.setattr(cli, "write_partial", lambda path, *a: written.append(path) or write(path, *a))
     js, out = tmp_path / "r.json", tmp_path / "figs"
-    assert main(["--policy", "scripted", "--objects", "block", "--episodes", "1", "--out", str(out),
-                 "--json", str(js), "--quiet"]) == 0
-    assert js.exists() and not (tmp_path / "r.partial.json").exists() and not (out / "partial.json").exists()
+    argv = {"json": ["--json", str(js), "--no-figures"], "out": ["--out", str(out)], "neither": ["--no-figures"]}
+    assert main(["--policy", "scripted", "--objects", "block", "square", "--episodes", "1", "--quiet",
+                 *argv[where]]) == 0
+    expected = {"json": tmp_path / "r.partial.json", "out": out / "partial.json", "neither": None}[where]
+    assert written == ([] if expected is None else [expected, expected])  # after each of the two runs
+    assert not any(tmp_path.rglob("*partial.json"))

@@ -268,7 +268,7 @@ def test_every_training_family_lies_inside_the_evaluation_ranges(name):
         (lo, hi), (elo, ehi) = getattr(train, field), getattr(ev, field)
         assert elo <= lo <= hi <= ehi, (name, field)
     assert train.com_offset_m <= ev.com_offset_m and train.irregular_jitter <= ev.irregular_jitter
-    assert train.stream != ev.stream
+    assert set(train.kinds) <= set(ev.kinds) and train.stream != ev.stream
 
 
 def test_train_broad_reaches_longer_and_thinner_compounds_than_train_stable():

@@ -91,9 +91,11 @@ def build_parser() -> argparse.ArgumentParser:
                      help="MJX physics implementation for --backend mjx (default auto: warp if installed)")
     out = p.add_argument_group("output")
     add_out(out, what="figure directory (default runs/eval-<timestamp>)")
-    out.add_argument("--json", metavar="FILE", help="write the report as JSON (atomically, only on success; while the evaluation "
-                     "runs, each finished (policy, object) run is kept in FILE's stem + .partial.json, or "
-                     "in --out's partial.json without --json, so a crash or Ctrl-C loses only the run it was in)")
+    out.add_argument("--json", metavar="FILE",
+                     help="write the report as JSON (atomically, only on success). While the evaluation "
+                          "runs, each finished (policy, object) run is kept in FILE's stem + .partial.json "
+                          "(without --json: partial.json in the figure directory; with --no-figures too: "
+                          "nowhere), so a crash or Ctrl-C loses only the run in progress")
     out.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     out.add_argument("--video", metavar="FILE.mp4",
                      help="render episodes of the first object on C MuJoCo (camera 'overview') to an mp4, or to an "
@@ -143,12 +145,19 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return run(args)
     except (UsageError, CheckpointError, ObjectFileError, ConfigError, VideoError) as exc:
-        return _fail(first_line(exc))
+        return _fail(_with_notes(first_line(exc), exc))
     except OSError as exc:  # unwritable output paths and the like
-        return _fail(f"{exc.strerror or exc}: {exc.filename}" if getattr(exc, "filename", None) else first_line(exc))
-    except KeyboardInterrupt:
-        print(f"{PROG}: interrupted; nothing written", file=sys.stderr)  # before the evaluation began
+        msg = f"{exc.strerror or exc}: {exc.filename}" if getattr(exc, "filename", None) else first_line(exc)
+        return _fail(_with_notes(msg, exc))
+    except KeyboardInterrupt as exc:
+        kept = "; ".join(getattr(exc, "__notes__", [])) or "no report written"
+        print(f"{PROG}: interrupted; {kept}", file=sys.stderr)
         return EXIT_INTERRUPTED
+
+
+def _with_notes(msg: str, exc: BaseException) -> str:
+    """``msg`` and the exception's notes (where the finished runs were kept) on one line."""
+    return "; ".join([msg, *getattr(exc, "__notes__", [])])
 
 
 # --- input checks ---------------------------------------------------------------------------
@@ -260,7 +269,7 @@ def run(args) -> int:
             raise UsageError(f"--out {args.out} holds the figures of an earlier evaluation; pass --overwrite to "
                              "replace them, or give another --out")
 
-    from pushjax.evaluation import figures, runner as R
+    from pushjax.evaluation import runner as R
 
     from pushjax.compile_cache import enable_compile_cache
 
@@ -289,13 +298,42 @@ def run(args) -> int:
 
         check_rendering(build_scene(objects[0].xml or objects[0].name).model)
 
-    # Evaluate.
+    total = len(methods) * len(objects) * args.episodes
+    partial = partial_path(json_path, out_dir)
+    if partial is not None and partial.exists() and not args.overwrite:
+        raise UsageError(f"{partial} holds the finished runs of an earlier, interrupted evaluation; move it, "
+                         "or pass --overwrite to replace it")
+    kept = Kept(partial)
+    try:
+        results = _evaluate(args, methods, objects, sim, kept, total)
+        _report(args, methods, results, physics, out_dir, json_path, video_path, objects, sim, t_start)
+    except BaseException as exc:  # noqa: BLE001 (re-raised: the note says where the finished runs are)
+        if kept.runs:
+            exc.add_note(kept.note())
+        raise
+    if partial is not None:
+        partial.unlink(missing_ok=True)  # the full report (or the printed tables) replaces it
+    return 0
+
+
+@dataclass
+class Kept:
+    """The partial file (``partial_path``) and how many finished runs it holds."""
+
+    path: pathlib.Path | None
+    runs: int = 0
+
+    def note(self) -> str:
+        n = self.runs
+        return f"the {n} finished (policy, object) run{' is' if n == 1 else 's are'} in {self.path}"
+
+
+def _evaluate(args, methods, objects, sim, kept: Kept, total_episodes: int) -> dict[str, list]:
+    """Every (policy, object) run, each kept in ``kept.path`` (when there is one) as it finishes."""
     from tqdm import tqdm
 
-    total = len(methods) * len(objects) * args.episodes
-    bar = tqdm(total=total, unit="ep", desc="eval", disable=True if args.quiet else None, file=sys.stderr)
+    bar = tqdm(total=total_episodes, unit="ep", desc="eval", disable=True if args.quiet else None, file=sys.stderr)
     results: dict[str, list] = {}
-    partial = partial_path(json_path, out_dir)
     try:
         for m in methods:
             results[m.name] = []
@@ -304,18 +342,21 @@ def run(args) -> int:
                 cfg = _env_config(obj, m.task, args)
                 results[m.name].append(sim.run(m.policy, cfg, args.seed, args.episodes, progress=bar,
                                                object_name=obj.name))
-                if partial is not None:
-                    write_partial(partial, args, results, len(methods) * len(objects))
-    except BaseException as exc:  # noqa: BLE001 (re-raised: only says where the finished runs are)
+                if kept.path is not None:
+                    try:
+                        write_partial(kept.path, args, methods, results, len(methods) * len(objects))
+                        kept.runs = sum(len(v) for v in results.values())
+                    except OSError as exc:  # the safety net must not stop an evaluation that can finish
+                        bar.write(f"{PROG}: warning: could not keep the finished runs in {kept.path} "
+                                  f"({exc.strerror or exc}); going on", file=sys.stderr)
+    finally:
         bar.close()
-        done = sum(len(v) for v in results.values())
-        kept = f"the {done} finished (policy, object) runs are in {partial}" if done and partial else "nothing written"
-        if isinstance(exc, KeyboardInterrupt):
-            print(f"{PROG}: interrupted; {kept}", file=sys.stderr)
-            return EXIT_INTERRUPTED
-        print(f"{PROG}: stopped by {type(exc).__name__}; {kept}", file=sys.stderr)
-        raise
-    bar.close()
+    return results
+
+
+def _report(args, methods, results, physics, out_dir, json_path, video_path, objects, sim, t_start) -> None:
+    """Print the tables; write the figures, the video and the JSON report."""
+    from pushjax.evaluation import figures, runner as R
 
     summaries = {m: {r.object_name: R.summarize(r) for r in runs} for m, runs in results.items()}
     print_report(methods, summaries, args.episodes, physics, _ranges_note(args))
@@ -343,9 +384,6 @@ def run(args) -> int:
                               time.perf_counter() - t_start)
         atomic_write_json(json_path, report)
         print(f"json: {json_path}")
-    if partial is not None:
-        partial.unlink(missing_ok=True)  # the full report (or the printed tables) replaces it
-    return 0
 
 
 def partial_path(json_path: pathlib.Path | None, out_dir: pathlib.Path | None) -> pathlib.Path | None:
@@ -358,16 +396,18 @@ def partial_path(json_path: pathlib.Path | None, out_dir: pathlib.Path | None) -
     return None if out_dir is None else out_dir / "partial.json"
 
 
-def write_partial(path: pathlib.Path, args, results: dict, runs_total: int) -> None:
+def write_partial(path: pathlib.Path, args, methods: list[Method], results: dict, runs_total: int) -> None:
     """The summaries of the (policy, object) runs finished so far (the report's per-object
-    metrics, with every episode), written atomically after each run."""
+    metrics, with every episode), written atomically after each run, with what made them."""
     from pushjax.evaluation import runner as R  # noqa: PLC0415
 
-    done = sum(len(v) for v in results.values())
+    specs = {m.name: m.spec for m in methods}
     atomic_write_json(path, {
-        "partial": True, "runs_done": done, "runs_total": runs_total,
-        "episodes_per_object": int(args.episodes), "seed": int(args.seed), "ranges": _ranges(args),
-        "methods": {m: {r.object_name: R.summarize(r) for r in runs} for m, runs in results.items()},
+        "partial": True, "runs_done": sum(len(v) for v in results.values()), "runs_total": runs_total,
+        "backend": args.backend, "episodes_per_object": int(args.episodes), "seed": int(args.seed),
+        "ranges": _ranges(args), "checkpoints": [m.spec for m in methods],
+        "methods": {m: {"checkpoint": specs[m], "objects": {r.object_name: R.summarize(r) for r in runs}}
+                    for m, runs in results.items()},
         "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
     })
 
