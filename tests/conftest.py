@@ -71,3 +71,31 @@ def franka_files(tmp_path):
         return ["--calibration", str(tmp_path / "c.json"), "--intrinsics", str(tmp_path / "intr.json"),
                 "--object-tags", str(tmp_path / "tags.json")]
     return make
+
+
+@pytest.fixture
+def count_compiles():
+    """``with count_compiles() as n: ...``: ``n[0]`` is the XLA programs compiled inside the block
+    (JAX's backend-compile event; a leak of any program shows, not only of one function's)."""
+    import contextlib
+
+    import jax
+
+    counts, active = [0], [False]
+
+    def listener(event, duration_secs, **kwargs):
+        if active[0] and event == "/jax/core/compile/backend_compile_duration":
+            counts[0] += 1
+
+    jax.monitoring.register_event_duration_secs_listener(listener)
+
+    @contextlib.contextmanager
+    def block():
+        counts[0], active[0] = 0, True
+        try:
+            yield counts
+        finally:
+            active[0] = False
+
+    yield block
+    active[0] = False

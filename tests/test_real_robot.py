@@ -84,16 +84,15 @@ def test_franka_without_franky_names_the_extra():
         FrankaRobot("172.16.0.2")
 
 
-def test_episode_resets_solve_the_start_pose_with_one_compiled_program(core):
-    """Eager IK compiled (and kept) a new program per episode; now every reset reuses one."""
+def test_episode_resets_solve_the_start_pose_with_one_compiled_program(core, count_compiles):
+    """Eager IK compiled (and kept) a new program per episode; now every reset reuses them."""
     import jax
-
-    from pushjax import ik
 
     r = SimFranka(core=core)
     r.reset_episode(jax.random.PRNGKey(0))
-    programs = ik._solve._cache_size()
-    for i in range(1, 4):
-        p = r.reset_episode(jax.random.PRNGKey(i))
-        np.testing.assert_allclose(r.read_joints(), np.asarray(core.start_q(np.asarray(p.pusher_xy))), atol=1e-5)
-    assert ik._solve._cache_size() == programs
+    core.start_q(np.zeros(2))
+    with count_compiles() as compiled:
+        for i in range(1, 4):
+            p = r.reset_episode(jax.random.PRNGKey(i))
+            np.testing.assert_allclose(r.read_joints(), np.asarray(core.start_q(np.asarray(p.pusher_xy))), atol=1e-5)
+    assert compiled[0] == 0

@@ -74,22 +74,22 @@ def test_the_robot_cli_renders_only_for_the_simulated_camera():
     assert not renders([]) and renders(["run", "--out", "calibrate"])
 
 
-def test_every_arm_and_pose_shares_one_compiled_ik_program():
+def test_every_arm_and_pose_shares_one_compiled_ik_program(count_compiles):
     """An evaluation builds one TaskModel per object and checkpoint; each eager IK solve once
-    compiled (and JAX kept) a new program, and 180 of them exhausted the process's memory maps."""
-    from pushjax import ik, task_model
+    compiled (and JAX kept) a new program, and ~160 of them exhausted the process's memory maps."""
+    from pushjax import task_model
     from pushjax.config import EnvConfig
 
     first = task_model.TaskModel(EnvConfig(object_name="block"))
-    programs = ik._solve._cache_size()
-    second = task_model.TaskModel(EnvConfig(object_name="triangle"))
+    with count_compiles() as compiled:
+        second = task_model.TaskModel(EnvConfig(object_name="triangle"))
+        moved = task_model.TaskModel(EnvConfig(object_name="block", task=TaskConfig(pusher_start_xy_m=(0.45, 0.3))))
+        other_arm = dataclasses.replace(first.kin, site_pos=first.kin.site_pos + np.array([0.0, 0.0, 0.01]))
+        cfg = TaskConfig()
+        shifted = task_model.home_posture(other_arm, cfg.pusher_start_xy_m, cfg.pusher_height_m, cfg.neutral_yaw_rad)
+    assert compiled[0] == 0
     np.testing.assert_array_equal(first.q_home, second.q_home)
-    moved = task_model.TaskModel(EnvConfig(object_name="block", task=TaskConfig(pusher_start_xy_m=(0.45, 0.3))))
     assert not np.allclose(moved.q_home, first.q_home)
-    other_arm = dataclasses.replace(first.kin, site_pos=first.kin.site_pos + np.array([0.0, 0.0, 0.01]))
-    cfg = TaskConfig()
-    shifted = task_model.home_posture(other_arm, cfg.pusher_start_xy_m, cfg.pusher_height_m, cfg.neutral_yaw_rad)
     assert not np.allclose(shifted, first.q_home)  # the arm is an argument: its values count
-    assert ik._solve._cache_size() == programs
     p, _ = other_arm.fk(jnp.asarray(shifted))
     np.testing.assert_allclose(np.asarray(p), [*cfg.pusher_start_xy_m, cfg.pusher_height_m], atol=1e-4)
