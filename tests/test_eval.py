@@ -540,3 +540,18 @@ def test_a_finished_evaluation_removes_its_partial_file(tmp_path, monkeypatch, w
     expected = {"json": tmp_path / "r.partial.json", "out": out / "partial.json", "neither": None}[where]
     assert written == ([] if expected is None else [expected, expected])  # after each of the two runs
     assert not any(tmp_path.rglob("*partial.json"))
+
+
+@pytest.mark.parametrize("flag", [False, True])
+def test_the_report_says_which_objects_kept_their_files_physics(tmp_path, capsys, flag):
+    # Reports of object files with and without --randomize-physics once read the same (NOTES.md,
+    # eighteenth session): the heading and the JSON now say which objects kept their own physics.
+    f = REPO / "mjcf/objects/eval_set/eval00_box.xml"
+    js = tmp_path / "r.json"
+    argv = ["--policy", "scripted", "--objects", "block", "--object-xml", str(f), "--episodes", "1",
+            "--json", str(js), "--no-figures", "--quiet"]
+    assert main(argv + (["--randomize-physics"] if flag else [])) == 0
+    rep, out = json.loads(js.read_text()), capsys.readouterr().out
+    assert rep["randomize_physics"] is flag
+    assert rep["fixed_physics_objects"] == ([] if flag else ["eval00_box"])
+    assert ("every object file at its own mass and friction" in out) is (not flag)

@@ -237,15 +237,28 @@ def _load_methods(specs: list[str], randomize_target: bool = False) -> list[Meth
     return methods
 
 
+def physics_randomized(obj: ObjectSpec, args) -> bool:
+    """Whether ``obj``'s mass and friction are drawn per episode: a built-in object, or a mass /
+    friction range or ``--randomize-physics`` given; otherwise an object file keeps its own."""
+    return obj.xml is None or bool(args.mass_range or args.friction_range) or bool(args.randomize_physics)
+
+
+def _fixed_physics_note(objects: list[ObjectSpec], args) -> str:
+    """The report heading's note when some object files keep their own mass and friction."""
+    fixed = [o.name for o in objects if not physics_randomized(o, args)]
+    if not fixed:
+        return ""
+    which = "every object file" if len(fixed) == sum(o.xml is not None for o in objects) else ", ".join(fixed)
+    return f"; {which} at its own mass and friction (--randomize-physics draws Table 1's)"
+
+
 def _env_config(obj: ObjectSpec, task, args):
     """The evaluation environment of ``obj`` for a policy of ``task``: Table 1's randomization,
     with the ranges ``args`` gives (``--mass-range``, ``--friction-range``, ``--yaw-range``)."""
     from pushjax.config import EnvConfig, RandomizationConfig
 
     ranges = {k: tuple(v) for k, v in _ranges(args).items()}
-    # a built-in object, or a mass / friction range given, randomizes the physics; a file keeps its own
-    physics = obj.xml is None or bool(args.mass_range or args.friction_range) or args.randomize_physics
-    rand = RandomizationConfig(randomize_physics=physics, **ranges)
+    rand = RandomizationConfig(randomize_physics=physics_randomized(obj, args), **ranges)
     if obj.xml is None:
         return EnvConfig(object_name=obj.name, task=task, randomization=rand)
     return EnvConfig(object_name=obj.name, object_xml=obj.xml, task=task, randomization=rand)
@@ -359,7 +372,7 @@ def _report(args, methods, results, physics, out_dir, json_path, video_path, obj
     from pushjax.evaluation import figures, runner as R
 
     summaries = {m: {r.object_name: R.summarize(r) for r in runs} for m, runs in results.items()}
-    print_report(methods, summaries, args.episodes, physics, _ranges_note(args))
+    print_report(methods, summaries, args.episodes, physics, _ranges_note(args) + _fixed_physics_note(objects, args))
 
     figure_paths = []
     if out_dir is not None:
@@ -381,7 +394,7 @@ def _report(args, methods, results, physics, out_dir, json_path, video_path, obj
 
     if json_path is not None:
         report = build_report(args, methods, summaries, physics, figure_paths, video,
-                              time.perf_counter() - t_start)
+                              time.perf_counter() - t_start, objects)
         atomic_write_json(json_path, report)
         print(f"json: {json_path}")
 
@@ -405,7 +418,8 @@ def write_partial(path: pathlib.Path, args, methods: list[Method], results: dict
     atomic_write_json(path, {
         "partial": True, "runs_done": sum(len(v) for v in results.values()), "runs_total": runs_total,
         "backend": args.backend, "episodes_per_object": int(args.episodes), "seed": int(args.seed),
-        "ranges": _ranges(args), "checkpoints": [m.spec for m in methods],
+        "ranges": _ranges(args), "randomize_physics": bool(args.randomize_physics),
+        "checkpoints": [m.spec for m in methods],
         "methods": {m: {"checkpoint": specs[m], "objects": {r.object_name: R.summarize(r) for r in runs}}
                     for m, runs in results.items()},
         "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
@@ -491,7 +505,7 @@ def _device() -> str:
 
 
 def build_report(args, methods: list[Method], summaries: dict, physics: str, figure_paths, video,
-                 wall_s: float) -> dict:
+                 wall_s: float, objects: list[ObjectSpec] = ()) -> dict:
     from pushjax.config import to_dict
 
     common = {
@@ -500,6 +514,9 @@ def build_report(args, methods: list[Method], summaries: dict, physics: str, fig
         "episodes_per_object": int(args.episodes),
         "seed": int(args.seed),
         "ranges": _ranges(args),   # randomization ranges given on the command line; the rest: Table 1
+        "randomize_physics": bool(args.randomize_physics),
+        # objects whose mass and friction were their file's own, not drawn per episode
+        "fixed_physics_objects": [o.name for o in objects if not physics_randomized(o, args)],
         "device": _device(),
         "wall_time_s": round(wall_s, 2),
         "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
