@@ -9,7 +9,6 @@ neither Brax nor MJX, so the robot path does not pull them in.
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 from typing import Any, NamedTuple
 
 import jax
@@ -50,20 +49,6 @@ def end_of_step(res: task.StepResult, obs, qpos, qvel, xp) -> StepEnd:
     failure = res.outcome.failure & finite
     return StepEnd(obs=xp.where(finite, obs, xp.zeros_like(obs)), reward=xp.where(finite, res.reward, zero),
                    success=success, failure=failure, nonfinite=~finite, terminal=success | failure | ~finite)
-
-
-def digest(*parts) -> str:
-    """SHA1 of arrays (dtype, shape, bytes), nested tuples / lists of them and anything else by
-    ``repr``: a key for what a compiled function or a solved result depends on."""
-    h = hashlib.sha1()
-    for p in parts:
-        if isinstance(p, np.ndarray):
-            h.update(str(p.dtype).encode() + str(p.shape).encode() + np.ascontiguousarray(p).tobytes())
-        elif isinstance(p, (tuple, list)):
-            h.update(digest(*p).encode())
-        else:
-            h.update(repr(p).encode())
-    return h.hexdigest()
 
 
 def home_posture(kin: PandaKinematics, start_xy_m, height_m: float, yaw_rad: float) -> np.ndarray:

@@ -357,8 +357,7 @@ def _evaluate(args, methods, objects, sim, kept: Kept, total_episodes: int) -> d
                                                object_name=obj.name))
                 if kept.path is not None:
                     try:
-                        write_partial(kept.path, args, methods, results, len(methods) * len(objects))
-                        kept.runs = sum(len(v) for v in results.values())
+                        kept.runs = write_partial(kept.path, args, methods, results, len(methods) * len(objects))
                     except OSError as exc:  # the safety net must not stop an evaluation that can finish
                         bar.write(f"{PROG}: warning: could not keep the finished runs in {kept.path} "
                                   f"({exc.strerror or exc}); going on", file=sys.stderr)
@@ -409,14 +408,16 @@ def partial_path(json_path: pathlib.Path | None, out_dir: pathlib.Path | None) -
     return None if out_dir is None else out_dir / "partial.json"
 
 
-def write_partial(path: pathlib.Path, args, methods: list[Method], results: dict, runs_total: int) -> None:
+def write_partial(path: pathlib.Path, args, methods: list[Method], results: dict, runs_total: int) -> int:
     """The summaries of the (policy, object) runs finished so far (the report's per-object
-    metrics, with every episode), written atomically after each run, with what made them."""
+    metrics, with every episode), written atomically after each run, with what made them.
+    Returns how many runs it holds."""
     from pushjax.evaluation import runner as R  # noqa: PLC0415
 
     specs = {m.name: m.spec for m in methods}
+    done = sum(len(v) for v in results.values())
     atomic_write_json(path, {
-        "partial": True, "runs_done": sum(len(v) for v in results.values()), "runs_total": runs_total,
+        "partial": True, "runs_done": done, "runs_total": runs_total,
         "backend": args.backend, "episodes_per_object": int(args.episodes), "seed": int(args.seed),
         "ranges": _ranges(args), "randomize_physics": bool(args.randomize_physics),
         "checkpoints": [m.spec for m in methods],
@@ -424,6 +425,7 @@ def write_partial(path: pathlib.Path, args, methods: list[Method], results: dict
                     for m, runs in results.items()},
         "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
     })
+    return done
 
 
 # --- reporting ------------------------------------------------------------------------------
@@ -505,7 +507,7 @@ def _device() -> str:
 
 
 def build_report(args, methods: list[Method], summaries: dict, physics: str, figure_paths, video,
-                 wall_s: float, objects: list[ObjectSpec] = ()) -> dict:
+                 wall_s: float, objects: list[ObjectSpec]) -> dict:
     from pushjax.config import to_dict
 
     common = {

@@ -22,6 +22,7 @@ processes.
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -30,7 +31,6 @@ import numpy as np
 
 
 from pushjax.config import EnvConfig
-from pushjax.task_model import digest as _digest
 from pushjax.evaluation.stats import wilson_interval
 
 TRACE_EPISODES = 3  # episodes per object whose full trace is kept (figures)
@@ -95,6 +95,18 @@ def mujoco_keys(seed: int, n: int) -> np.ndarray:
     import jax
 
     return np.asarray(jax.vmap(lambda k: jax.random.split(k)[1])(episode_keys(seed, n)))
+
+
+def _digest(*parts) -> str:
+    h = hashlib.sha1()
+    for p in parts:
+        if isinstance(p, np.ndarray):
+            h.update(str(p.dtype).encode() + str(p.shape).encode() + np.ascontiguousarray(p).tobytes())
+        elif isinstance(p, (tuple, list)):
+            h.update(_digest(*p).encode())
+        else:
+            h.update(repr(p).encode())
+    return h.hexdigest()
 
 
 class MujocoRunner:
