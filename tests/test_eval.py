@@ -555,3 +555,29 @@ def test_the_report_says_which_objects_kept_their_files_physics(tmp_path, capsys
     assert rep["randomize_physics"] is flag
     assert rep["fixed_physics_objects"] == ([] if flag else ["eval00_box"])
     assert ("every object file at its own mass and friction" in out) is (not flag)
+
+
+def test_max_steps_sets_every_episodes_step_limit_and_is_reported(tmp_path, capsys):
+    # The scripted pusher starts ~25 cm from the block: 4 control steps of <= 2 cm cannot succeed,
+    # so every episode must end by the new limit, not the policy's own 100.
+    js = tmp_path / "r.json"
+    assert main(["--policy", "scripted", "--objects", "block", "--episodes", "2", "--max-steps", "4",
+                 "--json", str(js), "--no-figures", "--quiet"]) == 0
+    rep, out = json.loads(js.read_text()), capsys.readouterr().out
+    assert [e["steps"] for e in rep["objects"]["block"]["per_episode"]] == [4, 4]
+    assert rep["task"]["max_steps"] == 4 and rep["max_steps_override"] == 4
+    assert "step limit 4 control steps" in out
+
+
+def test_without_max_steps_each_policy_keeps_its_own_limit(tmp_path):
+    js = tmp_path / "r.json"
+    assert main(["--policy", "scripted", "--objects", "block", "--episodes", "1", "--json", str(js),
+                 "--no-figures", "--quiet"]) == 0
+    rep = json.loads(js.read_text())
+    assert rep["task"]["max_steps"] == 100 and rep["max_steps_override"] is None
+
+
+@pytest.mark.parametrize("n", ["0", "-5"])
+def test_a_step_limit_below_one_is_refused(capsys, n):
+    err = _check_error(capsys, main(["--policy", "scripted", "--objects", "block", "--max-steps", n]))
+    assert "--max-steps" in err

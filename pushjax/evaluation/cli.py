@@ -8,6 +8,7 @@ written last, atomically (temporary file + rename), only when everything succeed
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import datetime
 import math
 import os
@@ -81,6 +82,10 @@ def build_parser() -> argparse.ArgumentParser:
     what.add_argument("--randomize-target", action="store_true",
                       help="the scripted pusher: a new target per episode (TaskConfig.target_*_range_m) instead of "
                            "the fixed one; a checkpoint's own task decides its targets")
+    what.add_argument("--max-steps", type=int, metavar="N",
+                      help="step limit of every episode, control steps, instead of each policy's own (its "
+                           "training's; 100 = 5 s at 20 Hz): an evaluation axis, e.g. whether a time-out "
+                           "is a slow push or a stall")
     what.add_argument("--episodes", type=int, default=50, metavar="N", help="episodes per object (default 50)")
     add_seed(what, what="episode i uses fold_in(PRNGKey(seed), i)")
     sim = p.add_argument_group("simulator")
@@ -237,6 +242,15 @@ def _load_methods(specs: list[str], randomize_target: bool = False) -> list[Meth
     return methods
 
 
+def with_step_limit(methods: list[Method], max_steps: int | None) -> list[Method]:
+    """``methods`` with every task's step limit set to ``max_steps`` (None: each policy's own).
+    The observation has no clock, so a policy runs unchanged under another limit."""
+    if max_steps is None:
+        return methods
+    return [dataclasses.replace(m, task=dataclasses.replace(m.task, max_steps=int(max_steps)).validate())
+            for m in methods]
+
+
 def physics_randomized(obj: ObjectSpec, args) -> bool:
     """Whether ``obj``'s mass and friction are drawn per episode: a built-in object, or a mass /
     friction range or ``--randomize-physics`` given; otherwise an object file keeps its own."""
@@ -271,6 +285,8 @@ def run(args) -> int:
     specs = _policy_specs(args)
     if args.episodes < 1:
         raise UsageError(f"--episodes must be >= 1, got {args.episodes}")
+    if args.max_steps is not None and args.max_steps < 1:
+        raise UsageError(f"--max-steps must be >= 1 control step, got {args.max_steps}")
     if args.video and args.video_episodes < 1:
         raise UsageError(f"--video-episodes must be >= 1, got {args.video_episodes}")
     json_path = writable_file(args.json, "--json", args.overwrite) if args.json else None
@@ -288,7 +304,7 @@ def run(args) -> int:
 
     enable_compile_cache()
     objects = _object_specs(args)
-    methods = _load_methods(specs, args.randomize_target)
+    methods = with_step_limit(_load_methods(specs, args.randomize_target), args.max_steps)
     if args.backend == "mjx":
         from pushjax.mjx_env import resolve_impl
         try:
@@ -371,7 +387,8 @@ def _report(args, methods, results, physics, out_dir, json_path, video_path, obj
     from pushjax.evaluation import figures, runner as R
 
     summaries = {m: {r.object_name: R.summarize(r) for r in runs} for m, runs in results.items()}
-    print_report(methods, summaries, args.episodes, physics, _ranges_note(args) + _fixed_physics_note(objects, args))
+    print_report(methods, summaries, args.episodes, physics,
+                 _ranges_note(args) + _step_limit_note(args) + _fixed_physics_note(objects, args))
 
     figure_paths = []
     if out_dir is not None:
@@ -420,7 +437,7 @@ def write_partial(path: pathlib.Path, args, methods: list[Method], results: dict
         "partial": True, "runs_done": done, "runs_total": runs_total,
         "backend": args.backend, "episodes_per_object": int(args.episodes), "seed": int(args.seed),
         "ranges": _ranges(args), "randomize_physics": bool(args.randomize_physics),
-        "checkpoints": [m.spec for m in methods],
+        "max_steps_override": args.max_steps, "checkpoints": [m.spec for m in methods],
         "methods": {m: {"checkpoint": specs[m], "objects": {r.object_name: R.summarize(r) for r in runs}}
                     for m, runs in results.items()},
         "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
@@ -447,6 +464,11 @@ def _ranges_note(args) -> str:
              "object_yaw_range_rad": ("start yaw", " rad")}
     parts = [f"{units[k][0]} U({lo:g}, {hi:g}){units[k][1]}" for k, (lo, hi) in _ranges(args).items()]
     return "".join(f", {x}" for x in parts)
+
+
+def _step_limit_note(args) -> str:
+    """``, step limit 200 (each policy's own otherwise)`` for the headings when --max-steps is given."""
+    return "" if args.max_steps is None else f", step limit {args.max_steps} control steps (--max-steps)"
 
 
 def print_report(methods: list[Method], summaries: dict, episodes: int, physics: str, note: str = "") -> None:
@@ -517,6 +539,7 @@ def build_report(args, methods: list[Method], summaries: dict, physics: str, fig
         "seed": int(args.seed),
         "ranges": _ranges(args),   # randomization ranges given on the command line; the rest: Table 1
         "randomize_physics": bool(args.randomize_physics),
+        "max_steps_override": args.max_steps,  # --max-steps (None: each policy's own; task.max_steps says which)
         # objects whose mass and friction were their file's own, not drawn per episode
         "fixed_physics_objects": [o.name for o in objects if not physics_randomized(o, args)],
         "device": _device(),
