@@ -1,0 +1,129 @@
+"""Where a policy stalls: the end state of every stalled episode of one object, drawn.
+
+A stall (``pushjax.evaluation.runner.stalled``) is a time-out with the object at rest for the
+last second: the policy holds still short of the target. This plays the evaluation's episodes
+on C MuJoCo (the same keys as ``eval.py --seed``), and for each stalled one draws the object's
+footprint, its path, the pusher's path and final position, and the target: one panel per stall,
+in the world frame (x forward, y left), m. It also prints, per stall, the final distance to the
+target, the pusher's distance to the object's CoM, whether they touch, the size of the last
+action, and the angle between the object->target line and the CoM->pusher line (180 deg: the
+pusher sits right behind the object for the push the target needs).
+
+    python bench/stall_states.py --checkpoint checkpoints/contact_family_ft30 \\
+        --object-xml mjcf/objects/eval_set/eval09_T.xml --randomize-physics --episodes 200 \\
+        --out docs/generalization/family_ft30_eval09_stalls.png
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import pathlib
+import sys
+
+import numpy as np
+
+REPO = pathlib.Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(REPO))
+
+
+def _box_outlines(model, data, geoms) -> list[np.ndarray]:
+    """World xy (5, 2) closed outline of each box geom (mesh geoms: their hull's vertices)."""
+    out = []
+    for g in geoms:
+        R, c = data.geom_xmat[g].reshape(3, 3), data.geom_xpos[g]
+        if int(model.geom_type[g]) == 6:  # mjGEOM_BOX
+            hx, hy = model.geom_size[g][:2]
+            local = np.array([[-hx, -hy, 0], [hx, -hy, 0], [hx, hy, 0], [-hx, hy, 0], [-hx, -hy, 0]])
+        else:
+            from scipy.spatial import ConvexHull  # noqa: PLC0415
+
+            m = model.geom_dataid[g]
+            v = np.array(model.mesh_vert[model.mesh_vertadr[m]:model.mesh_vertadr[m] + model.mesh_vertnum[m]])
+            hull = ConvexHull(v[:, :2])
+            local = np.concatenate([v[hull.vertices], v[hull.vertices[:1]]])
+        out.append((local @ R.T + c)[:, :2])
+    return out
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--checkpoint", required=True)
+    p.add_argument("--object-xml", required=True)
+    p.add_argument("--randomize-physics", action="store_true", help="Table 1 mass and friction (eval.py's flag)")
+    p.add_argument("--episodes", type=int, default=200)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", required=True, help="PNG file")
+    args = p.parse_args(argv)
+
+    import matplotlib  # noqa: PLC0415
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt  # noqa: PLC0415
+
+    from pushjax import contact  # noqa: PLC0415
+    from pushjax.config import EnvConfig, RandomizationConfig  # noqa: PLC0415
+    from pushjax.evaluation import runner as R  # noqa: PLC0415
+    from pushjax.policy import load_policy  # noqa: PLC0415
+
+    pol = load_policy(args.checkpoint)
+    name = pathlib.Path(args.object_xml).stem
+    cfg = EnvConfig(object_name=name, object_xml=args.object_xml, task=pol.task,
+                    randomization=RandomizationConfig(randomize_physics=args.randomize_physics))
+    env = R.MujocoRunner().make_env(cfg)
+    keys = R.mujoco_keys(args.seed, args.episodes)
+    stalls = []
+    for i in range(args.episodes):
+        path, pusher = [], []
+        res, tr = R.run_mujoco_episode(env, pol, keys[i], record=True, on_step=lambda e: (
+            path.append(np.array(e.data.qpos[e.core.ids.object_qpos_adr:e.core.ids.object_qpos_adr + 2])),
+            pusher.append(np.array(e.data.site_xpos[e.core.ids.pusher_site][:2]))))
+        if not res.stalled:
+            continue
+        target = np.asarray(env.params.target_xy, float)
+        com = np.array(env.data.xipos[env.core.ids.object_body][:2])
+        to_target, to_pusher = target - com, pusher[-1] - com
+        angle = math.degrees(math.acos(np.clip(np.dot(to_target, to_pusher) /
+                                               (np.linalg.norm(to_target) * np.linalg.norm(to_pusher) + 1e-12), -1, 1)))
+        touching = float(contact.decode(env.data.sensordata, env.core.ids.contact_sensor_adr, np).normal_force) > 0
+        stalls.append(dict(episode=i, d2=res.final_distance_m, d1=float(np.linalg.norm(to_pusher)), touching=touching,
+                           action=float(np.linalg.norm(tr.actions[-1])), angle=angle, path=np.array(path),
+                           pusher=np.array(pusher), target=target,
+                           outline=_box_outlines(env.model, env.data, env.core.ids.object_geoms)))
+        print(f"episode {i:>3}: {res.final_distance_m * 100:5.1f} cm short, pusher {stalls[-1]['d1'] * 100:4.1f} cm "
+              f"from the CoM, {'touching' if touching else 'apart   '}, |last action| {stalls[-1]['action']:.2f}, "
+              f"target-object-pusher angle {angle:5.1f} deg, pusher at ({pusher[-1][0]:.3f}, {pusher[-1][1]:.3f}) m", flush=True)
+    print(f"{len(stalls)} stalled of {args.episodes}")
+    if not stalls:
+        return 0
+    cols = min(6, len(stalls))
+    rows = math.ceil(len(stalls) / cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(2.8 * cols, 2.8 * rows + 0.4), squeeze=False)
+    for ax, s in zip(axes.flat, stalls):
+        for o in s["outline"]:
+            ax.fill(o[:, 0], o[:, 1], color="tab:blue", alpha=0.5, lw=0)
+        ax.plot(s["path"][:, 0], s["path"][:, 1], color="tab:blue", lw=0.8)
+        ax.plot(s["pusher"][:, 0], s["pusher"][:, 1], color="tab:orange", lw=0.8)
+        ax.plot(*s["pusher"][-1], "o", color="tab:orange", ms=5)
+        ax.add_patch(plt.Circle(s["target"], pol.task.success_radius_m, color="tab:green", fill=False))
+        ax.plot(*s["target"], "+", color="tab:green")
+        pts = np.concatenate([s["path"], s["pusher"], s["target"][None]])
+        c, half = (pts.max(0) + pts.min(0)) / 2, max(0.08, float((pts.max(0) - pts.min(0)).max()) / 2 + 0.03)
+        ax.set_xlim(c[0] - half, c[0] + half)
+        ax.set_ylim(c[1] - half, c[1] + half)
+        ws = pol.task
+        ax.add_patch(plt.Rectangle((ws.ee_x_range_m[0], ws.ee_y_range_m[0]), ws.ee_x_range_m[1] - ws.ee_x_range_m[0],
+                                   ws.ee_y_range_m[1] - ws.ee_y_range_m[0], fill=False, ls=":", color="grey"))
+        ax.set_aspect("equal")
+        ax.set_xticks([]), ax.set_yticks([])
+        ax.set_title(f"ep {s['episode']}: {s['d2'] * 100:.1f} cm, {s['angle']:.0f} deg", fontsize=8)
+    for ax in list(axes.flat)[len(stalls):]:
+        ax.axis("off")
+    fig.suptitle(f"{pathlib.Path(args.checkpoint).name} on {name}: end states of the stalled episodes "
+                 "(blue object and path, orange pusher, green 2 cm target, dotted: the pusher's workspace; angle: target-object-pusher)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(args.out, dpi=110)
+    print(f"figure: {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
