@@ -124,6 +124,13 @@ class TaskConfig:
     # dense signal for moving the object toward the target, which Eq. 6 lacks (leaning on the
     # object scores as well as pushing it). k in reward per metre; gamma must be SAC's discount.
     progress_shaping_per_m: float = 0.0
+    # The same for the pusher's distance to the object (d1, Eq. 4), our addition, off by default:
+    # + k * (d1_prev - gamma * d1), Phi(s) = -k * d1, Phi(terminal) = 0. The reach branch
+    # exp(-d1) - 2 is nearly flat over the table (from 23 cm to 5 cm away it gains 0.16 per
+    # step), and half the stalls of the family policy on a long T are a pusher that slid off the
+    # object and ended 18-49 cm away against the workspace clip (BENCHMARKS.md, nineteenth
+    # session). k in reward per metre.
+    reach_shaping_per_m: float = 0.0
     shaping_discount: float = 0.99
     # Floor of Eq. 6's contact branch (our addition, off by default: None = the paper). On shapes
     # with a long lever arm (L shapes, an offset CoM) -theta - 30*d3 is -1.5 to -4 per step
@@ -170,6 +177,8 @@ class TaskConfig:
                               f"{MAX_SHAPE_DIRECTIONS}, got {self.observe_object_shape}")
         if not (math.isfinite(self.progress_shaping_per_m) and self.progress_shaping_per_m >= 0):
             raise ConfigError(f"progress shaping must be a finite number >= 0, got {self.progress_shaping_per_m}")
+        if not (math.isfinite(self.reach_shaping_per_m) and self.reach_shaping_per_m >= 0):
+            raise ConfigError(f"reach shaping must be a finite number >= 0, got {self.reach_shaping_per_m}")
         for name in ("failure_penalty", "success_bonus", "contact_reward_floor"):
             value = getattr(self, name)
             if value is not None and not math.isfinite(value):
@@ -352,7 +361,8 @@ class TrainConfig:
                 raise ConfigError(f"--algo brax has no {', '.join(brax_lacks)} (Brax's sac.train lacks "
                                   "the setting); drop it or use --algo pushjax")
         task = self.env.task
-        if task.progress_shaping_per_m and abs(task.shaping_discount - self.sac.discount) > 1e-12:
+        shaped = task.progress_shaping_per_m or task.reach_shaping_per_m
+        if shaped and abs(task.shaping_discount - self.sac.discount) > 1e-12:
             raise ConfigError(f"shaping_discount ({task.shaping_discount}) must equal the SAC discount "
                               f"({self.sac.discount}) for the shaping to leave the optimal policy unchanged")
         return self

@@ -214,14 +214,22 @@ def terminal_terms(out: Outcome, task: TaskConfig, xp) -> dict:
 
 
 def shaping_terms(view: TaskView, prev_view: TaskView, out: Outcome, task: TaskConfig, xp) -> dict:
-    """Potential-based progress term k * (d2_prev - gamma * d2), with d2 -> 0 at a termination
-    (Phi(terminal) = 0). Empty when ``progress_shaping_per_m`` is 0 (the paper)."""
-    if task.progress_shaping_per_m == 0:
-        return {}
-    d2_prev = xp.linalg.norm(prev_view.target_xy - prev_view.object_xy)
+    """Potential-based terms k * (d_prev - gamma * d), with d -> 0 at a termination
+    (Phi(terminal) = 0): ``shaping`` on the object-target distance d2
+    (``progress_shaping_per_m``), ``reach_shaping`` on the pusher-object distance d1
+    (``reach_shaping_per_m``). Each is absent when its k is 0 (the paper)."""
+    terms = {}
     terminal = out.success | out.failure
-    phi_next = xp.where(terminal, xp.zeros(()), out.d2)
-    return {"shaping": task.progress_shaping_per_m * (d2_prev - task.shaping_discount * phi_next)}
+    gamma = task.shaping_discount
+    if task.progress_shaping_per_m:
+        d2_prev = xp.linalg.norm(prev_view.target_xy - prev_view.object_xy)
+        phi_next = xp.where(terminal, xp.zeros(()), out.d2)
+        terms["shaping"] = task.progress_shaping_per_m * (d2_prev - gamma * phi_next)
+    if task.reach_shaping_per_m:
+        d1_prev = xp.linalg.norm(prev_view.object_xy - prev_view.pusher_xy)
+        d1 = xp.linalg.norm(view.object_xy - view.pusher_xy)
+        terms["reach_shaping"] = task.reach_shaping_per_m * (d1_prev - gamma * xp.where(terminal, xp.zeros(()), d1))
+    return terms
 
 
 class StepResult(NamedTuple):

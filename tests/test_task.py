@@ -177,6 +177,36 @@ def test_progress_shaping_is_potential_based():
     assert "shaping" not in task.evaluate_step(after, before, TaskConfig(), np).terms  # paper: off
 
 
+def test_reach_shaping_is_potential_based_on_the_pusher_object_distance():
+    cfg = TaskConfig(reach_shaping_per_m=20.0, shaping_discount=0.99)
+    before, after = view(pusher_xy=(0.5, 0.30)), view(pusher_xy=(0.5, 0.28))   # d1 0.15 -> 0.13
+    terms = task.evaluate_step(after, before, cfg, np).terms
+    assert terms["reach_shaping"] == pytest.approx(20.0 * (0.15 - 0.99 * 0.13))
+    assert "shaping" not in terms                                            # progress shaping stays off
+    away = task.evaluate_step(before, after, cfg, np).terms["reach_shaping"]    # moving off costs
+    assert away == pytest.approx(20.0 * (0.13 - 0.99 * 0.15)) and away < 0
+    # At a termination the next potential is zero: success (object 1.5 cm from the target).
+    done = task.evaluate_step(view((0.5, -0.04), (0.5, -0.085)), view((0.5, -0.03), (0.5, -0.07)), cfg, np).terms
+    assert done["reach_shaping"] == pytest.approx(20.0 * 0.04)
+    assert "reach_shaping" not in task.evaluate_step(after, before, TaskConfig(), np).terms  # paper: off
+
+
+def test_reach_shaping_also_needs_the_sac_discount():
+    from pushjax.config import ConfigError, EnvConfig, SACConfig, TrainConfig
+
+    with pytest.raises(ConfigError, match="discount"):
+        TrainConfig(env=EnvConfig(task=TaskConfig(reach_shaping_per_m=10.0, shaping_discount=0.9)),
+                    sac=SACConfig(discount=0.99)).validate()
+
+
+@pytest.mark.parametrize("k", [-1.0, float("inf"), float("nan")])
+def test_a_bad_reach_shaping_is_refused(k):
+    from pushjax.config import ConfigError
+
+    with pytest.raises(ConfigError, match="reach shaping"):
+        TaskConfig(reach_shaping_per_m=k).validate()
+
+
 def test_shaping_discount_must_match_sac():
     from pushjax.config import ConfigError, EnvConfig, SACConfig, TrainConfig
 

@@ -451,3 +451,12 @@ def test_a_family_on_mjx_jax_gets_a_note_and_other_runs_none():
     assert family_backend_note(one, "jax") is None
     on_jax = dataclasses.replace(family, env=dataclasses.replace(family.env, impl="jax"))
     assert "--impl warp" in family_backend_note(on_jax)   # the backend resolved from the config
+
+
+def test_reach_shaping_reaches_the_task_and_a_negative_one_is_one_line(capsys):
+    import train
+    assert train.main(["--reach-shaping", "20", "--print-config"]) == 0
+    assert json.loads(capsys.readouterr().out)["env"]["task"]["reach_shaping_per_m"] == 20.0
+    assert train.main(["--reach-shaping", "-1", "--print-config"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "reach shaping" in err and len(err.splitlines()) == 1 and "Traceback" not in err

@@ -145,6 +145,9 @@ def parser() -> argparse.ArgumentParser:
     t.add_argument("--progress-shaping", type=float, metavar="K",
                    help="potential-based progress term K*(d2_prev - gamma*d2), reward per metre "
                         "(paper: none, 0; fast preset: 30). Leaves the optimal policy unchanged")
+    t.add_argument("--reach-shaping", type=float, metavar="K",
+                   help="potential-based reach term K*(d1_prev - gamma*d1) on the pusher-object distance, "
+                        "reward per metre (paper: none, 0): pulls a pusher that slid off the object back to it")
     t.add_argument("--contact-floor", type=float, metavar="R",
                    help="lowest reward of Eq. 6's contact branch (paper: none; -1 makes touching never "
                         "worse than hovering, for families of shapes with long lever arms)")
@@ -208,6 +211,7 @@ def build_config(args):
         success_bonus=pick(args.success_bonus, task_b.success_bonus),
         contact_reward_floor=pick(args.contact_floor, task_b.contact_reward_floor),
         progress_shaping_per_m=pick(args.progress_shaping, task_b.progress_shaping_per_m),
+        reach_shaping_per_m=pick(args.reach_shaping, task_b.reach_shaping_per_m),
         shaping_discount=sac.discount, max_steps=pick(args.max_steps, task_b.max_steps),
         randomize_target=pick(args.randomize_target, task_b.randomize_target),
         observe_object_yaw=pick(args.observe_object_yaw, task_b.observe_object_yaw),
