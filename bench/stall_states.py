@@ -1,17 +1,18 @@
 """Where a policy stalls: the end state of every stalled episode of one object, drawn.
 
 A stall (``pushjax.evaluation.runner.stalled``) is a time-out with the object at rest for the
-last second: the policy holds still short of the target. This plays the evaluation's episodes
-on C MuJoCo (the same keys as ``eval.py --seed``), and for each stalled one draws the object's
-footprint, its path, the pusher's path and final position, and the target: one panel per stall,
-in the world frame (x forward, y left), m. It also prints, per stall, the final distance to the
-target, the pusher's distance to the object's CoM, whether they touch, the size of the last
-action, and the angle between the object->target line and the CoM->pusher line (180 deg: the
-pusher sits right behind the object for the push the target needs).
+last second, short of the target. This plays the evaluation's episodes on C MuJoCo (the same
+keys as ``eval.py --seed``), and for each stalled one draws the object's footprint, its CoM's
+path, the pusher's path and final position, and the target: one panel per stall, in the world
+frame (x forward, y left), m. It also prints, per stall, the final distance to the target, the
+pusher's distance to the object's CoM, whether they touched in the last step (the task's contact
+test), the last action's xy part (action units, +-1 = +-2 cm), and the angle between the
+CoM->target and CoM->pusher lines (180 deg: the pusher sits right behind the object for the push
+the target needs).
 
     python bench/stall_states.py --checkpoint checkpoints/contact_family_ft30 \\
         --object-xml mjcf/objects/eval_set/eval09_T.xml --randomize-physics --episodes 200 \\
-        --out docs/generalization/family_ft30_eval09_stalls.png
+        --out docs/generalization/family_ft30_eval09_steplimit/stalls_eval09_T.png
 """
 from __future__ import annotations
 
@@ -26,22 +27,17 @@ REPO = pathlib.Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
 
-def _box_outlines(model, data, geoms) -> list[np.ndarray]:
-    """World xy (5, 2) closed outline of each box geom (mesh geoms: their hull's vertices)."""
-    out = []
-    for g in geoms:
-        R, c = data.geom_xmat[g].reshape(3, 3), data.geom_xpos[g]
-        if int(model.geom_type[g]) == 6:  # mjGEOM_BOX
-            hx, hy = model.geom_size[g][:2]
-            local = np.array([[-hx, -hy, 0], [hx, -hy, 0], [hx, hy, 0], [-hx, hy, 0], [-hx, -hy, 0]])
-        else:
-            from scipy.spatial import ConvexHull  # noqa: PLC0415
+def _geom_outlines(model, data, body: int) -> list[np.ndarray]:
+    """World xy (h + 1, 2) closed outline of each colliding geom of ``body`` (its points' convex
+    hull in the table plane: a box's rectangle, a prism's polygon), m."""
+    from pushjax.footprint import colliding_geoms, geom_points  # noqa: PLC0415
+    from pushjax.geometry import convex_hull_2d  # noqa: PLC0415
 
-            m = model.geom_dataid[g]
-            v = np.array(model.mesh_vert[model.mesh_vertadr[m]:model.mesh_vertadr[m] + model.mesh_vertnum[m]])
-            hull = ConvexHull(v[:, :2])
-            local = np.concatenate([v[hull.vertices], v[hull.vertices[:1]]])
-        out.append((local @ R.T + c)[:, :2])
+    out = []
+    for g in colliding_geoms(model, body):
+        world = geom_points(model, g) @ data.geom_xmat[g].reshape(3, 3).T + data.geom_xpos[g]
+        hull = convex_hull_2d(world[:, :2])
+        out.append(np.concatenate([hull, hull[:1]]))
     return out
 
 
@@ -54,17 +50,26 @@ def main(argv=None) -> int:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", required=True, help="PNG file")
     args = p.parse_args(argv)
+    out = pathlib.Path(args.out)
+    if out.suffix != ".png" or not out.parent.is_dir():
+        p.error(f"--out {out}: give a .png file in an existing directory")
 
     import matplotlib  # noqa: PLC0415
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt  # noqa: PLC0415
 
-    from pushjax import contact  # noqa: PLC0415
+    from pushjax import task  # noqa: PLC0415
     from pushjax.config import EnvConfig, RandomizationConfig  # noqa: PLC0415
     from pushjax.evaluation import runner as R  # noqa: PLC0415
     from pushjax.policy import load_policy  # noqa: PLC0415
 
-    pol = load_policy(args.checkpoint)
+    from pushjax.cli_args import resolve_checkpoint  # noqa: PLC0415
+    from pushjax.errors import PushjaxError  # noqa: PLC0415
+
+    try:
+        pol = load_policy(resolve_checkpoint(args.checkpoint))
+    except PushjaxError as exc:
+        p.error(str(exc).splitlines()[0])
     name = pathlib.Path(args.object_xml).stem
     cfg = EnvConfig(object_name=name, object_xml=args.object_xml, task=pol.task,
                     randomization=RandomizationConfig(randomize_physics=args.randomize_physics))
@@ -72,24 +77,29 @@ def main(argv=None) -> int:
     keys = R.mujoco_keys(args.seed, args.episodes)
     stalls = []
     for i in range(args.episodes):
-        path, pusher = [], []
-        res, tr = R.run_mujoco_episode(env, pol, keys[i], record=True, on_step=lambda e: (
-            path.append(np.array(e.data.qpos[e.core.ids.object_qpos_adr:e.core.ids.object_qpos_adr + 2])),
-            pusher.append(np.array(e.data.site_xpos[e.core.ids.pusher_site][:2]))))
+        path, pusher, touching = [], [], []
+
+        def record(e):  # the object's CoM, the pusher, and the task's contact test over the step
+            v = e._last_view
+            path.append(np.array(v.object_xy))
+            pusher.append(np.array(v.pusher_xy))
+            touching.append(bool(task.contact_geometry(v, pol.task, np).in_contact))
+
+        res, tr = R.run_mujoco_episode(env, pol, keys[i], record=True, on_step=record)
         if not res.stalled:
             continue
         target = np.asarray(env.params.target_xy, float)
-        com = np.array(env.data.xipos[env.core.ids.object_body][:2])
+        com = path[-1]
         to_target, to_pusher = target - com, pusher[-1] - com
         angle = math.degrees(math.acos(np.clip(np.dot(to_target, to_pusher) /
                                                (np.linalg.norm(to_target) * np.linalg.norm(to_pusher) + 1e-12), -1, 1)))
-        touching = float(contact.decode(env.data.sensordata, env.core.ids.contact_sensor_adr, np).normal_force) > 0
-        stalls.append(dict(episode=i, d2=res.final_distance_m, d1=float(np.linalg.norm(to_pusher)), touching=touching,
-                           action=float(np.linalg.norm(tr.actions[-1])), angle=angle, path=np.array(path),
+        stalls.append(dict(episode=i, d2=res.final_distance_m, d1=float(np.linalg.norm(to_pusher)), touching=touching[-1],
+                           action=float(np.linalg.norm(tr.actions[-1][:2])), angle=angle, path=np.array(path),
                            pusher=np.array(pusher), target=target,
-                           outline=_box_outlines(env.model, env.data, env.core.ids.object_geoms)))
+                           outline=_geom_outlines(env.model, env.data, env.core.ids.object_body)))
         print(f"episode {i:>3}: {res.final_distance_m * 100:5.1f} cm short, pusher {stalls[-1]['d1'] * 100:4.1f} cm "
-              f"from the CoM, {'touching' if touching else 'apart   '}, |last action| {stalls[-1]['action']:.2f}, "
+              f"from the CoM, {'touching' if touching[-1] else 'apart   '}, last xy action {tr.actions[-1][0]:+.2f} "
+              f"{tr.actions[-1][1]:+.2f} (|.| {stalls[-1]['action']:.2f}), "
               f"target-object-pusher angle {angle:5.1f} deg, pusher at ({pusher[-1][0]:.3f}, {pusher[-1][1]:.3f}) m", flush=True)
     print(f"{len(stalls)} stalled of {args.episodes}")
     if not stalls:

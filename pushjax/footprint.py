@@ -21,7 +21,7 @@ import numpy as np
 from pushjax.geometry import quat_to_mat
 
 
-def _geom_points(model: mujoco.MjModel, g: int) -> np.ndarray:
+def geom_points(model: mujoco.MjModel, g: int) -> np.ndarray:
     """Points (n, 3) spanning geom ``g`` in its own frame."""
     if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH:
         m = model.geom_dataid[g]
@@ -34,15 +34,19 @@ def _geom_points(model: mujoco.MjModel, g: int) -> np.ndarray:
     return signs * half
 
 
+def colliding_geoms(model: mujoco.MjModel, body: int) -> list[int]:
+    """Ids of ``body``'s geoms that collide with something (what the pusher can touch)."""
+    return [int(g) for g in np.nonzero(model.geom_bodyid == body)[0]
+            if model.geom_contype[g] != 0 or model.geom_conaffinity[g] != 0]
+
+
 def footprint_xy(model: mujoco.MjModel, body: int) -> np.ndarray:
     """(V, 2) xy of the corners of every colliding geom of ``body``, in the body frame about its
     CoM, m (geoms that collide with nothing, e.g. the AprilTags of the deploy scene, are not part
     of what the pusher touches)."""
     pts = []
-    for g in np.nonzero(model.geom_bodyid == body)[0]:
-        if model.geom_contype[g] == 0 and model.geom_conaffinity[g] == 0:
-            continue
-        p = _geom_points(model, g) @ quat_to_mat(model.geom_quat[g]).T + model.geom_pos[g]
+    for g in colliding_geoms(model, body):
+        p = geom_points(model, g) @ quat_to_mat(model.geom_quat[g]).T + model.geom_pos[g]
         pts.append(p[:, :2])
     if not pts:
         raise ValueError(f"body {body} has no colliding geoms")

@@ -42,6 +42,7 @@ import numpy as np
 
 from pushjax.atomic import atomic_write
 from pushjax.errors import PushjaxError
+from pushjax.geometry import convex_hull_2d
 
 HALF_HEIGHT_M = 0.02        # every object 4 cm tall (as mjcf/objects/generate.py)
 NOMINAL_MASS_KG = 0.35      # Table 1's middle; environments redraw it per episode
@@ -181,27 +182,10 @@ def _com_in_material(com_xy, pieces: list[np.ndarray]) -> bool:
     return False
 
 
-def _convex_hull_2d(points: np.ndarray) -> np.ndarray:
-    """Counter-clockwise hull (Andrew's monotone chain)."""
-    pts = sorted(map(tuple, points))
-    def cross(o, a, b):
-        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-    lower, upper = [], []
-    for p in pts:
-        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
-            lower.pop()
-        lower.append(p)
-    for p in reversed(pts):
-        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
-            upper.pop()
-        upper.append(p)
-    return np.array(lower[:-1] + upper[:-1])
-
-
 def _hull_edges(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(corners, unit inward normals of the edges leaving them) of the convex hull of ``xy``;
     empty when the points span no area."""
-    hull = _convex_hull_2d(np.asarray(xy, float))
+    hull = convex_hull_2d(np.asarray(xy, float))
     if len(hull) < 3:
         return np.zeros((0, 2)), np.zeros((0, 2))
     edges = np.roll(hull, -1, axis=0) - hull  # counter-clockwise: the inside is on the left
@@ -267,7 +251,7 @@ def make_shape(kind: str, rng: np.random.Generator, fam: ShapeFamily, name: str,
             n = max(n, 5)
             ang = np.sort(rng.uniform(0, 2 * math.pi, n))
             r = radius * (1 + rng.uniform(-fam.irregular_jitter, fam.irregular_jitter, n))
-        xy = _convex_hull_2d(np.stack([r * np.cos(ang), r * np.sin(ang)], axis=1))
+        xy = convex_hull_2d(np.stack([r * np.cos(ang), r * np.sin(ang)], axis=1))
         xy = xy - xy.mean(axis=0)  # centred footprint
         if len(xy) < 3:
             raise ShapeFamilyError(f"{name}: the drawn polygon is degenerate")

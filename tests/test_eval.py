@@ -565,7 +565,7 @@ def test_max_steps_sets_every_episodes_step_limit_and_is_reported(tmp_path, caps
                  "--json", str(js), "--no-figures", "--quiet"]) == 0
     rep, out = json.loads(js.read_text()), capsys.readouterr().out
     assert [e["steps"] for e in rep["objects"]["block"]["per_episode"]] == [4, 4]
-    assert rep["task"]["max_steps"] == 4 and rep["max_steps_override"] == 4
+    assert rep["task"]["max_steps"] == 4 and rep["max_steps_override"] == 4 and rep["policy_max_steps"] == 100
     assert "step limit 4 control steps" in out
 
 
@@ -574,7 +574,7 @@ def test_without_max_steps_each_policy_keeps_its_own_limit(tmp_path):
     assert main(["--policy", "scripted", "--objects", "block", "--episodes", "1", "--json", str(js),
                  "--no-figures", "--quiet"]) == 0
     rep = json.loads(js.read_text())
-    assert rep["task"]["max_steps"] == 100 and rep["max_steps_override"] is None
+    assert rep["task"]["max_steps"] == 100 and rep["max_steps_override"] is None and rep["policy_max_steps"] == 100
 
 
 @pytest.mark.parametrize("n", ["0", "-5"])

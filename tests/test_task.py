@@ -191,6 +191,20 @@ def test_reach_shaping_is_potential_based_on_the_pusher_object_distance():
     assert "reach_shaping" not in task.evaluate_step(after, before, TaskConfig(), np).terms  # paper: off
 
 
+def test_both_shapings_add_up_and_a_failure_zeroes_the_next_potentials():
+    cfg = TaskConfig(progress_shaping_per_m=100.0, reach_shaping_per_m=20.0, shaping_discount=0.99)
+    before, after = view((0.5, 0.30), (0.5, 0.15)), view((0.5, 0.27), (0.5, 0.14))   # d1 .15 -> .13, d2 .25 -> .24
+    r = task.evaluate_step(after, before, cfg, np)
+    assert r.terms["shaping"] == pytest.approx(100.0 * (0.25 - 0.99 * 0.24))
+    assert r.terms["reach_shaping"] == pytest.approx(20.0 * (0.15 - 0.99 * 0.13))
+    assert float(r.reward) == pytest.approx(sum(float(v) for v in r.terms.values()))
+    # The object leaves the workspace (x < 0.3): a failure, so both next potentials are zero.
+    gone = task.evaluate_step(view((0.31, 0.15), (0.28, 0.15)), view((0.33, 0.15), (0.30, 0.15)), cfg, np)
+    assert bool(gone.outcome.failure)
+    assert gone.terms["reach_shaping"] == pytest.approx(20.0 * 0.03)
+    assert gone.terms["shaping"] == pytest.approx(100.0 * float(np.hypot(0.2, 0.25)))
+
+
 def test_reach_shaping_also_needs_the_sac_discount():
     from pushjax.config import ConfigError, EnvConfig, SACConfig, TrainConfig
 

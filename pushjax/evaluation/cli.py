@@ -124,6 +124,7 @@ class Method:
     spec: str                       # "scripted" or the checkpoint path as given
     policy: object
     task: object                    # TaskConfig the policy runs in
+    own_max_steps: int | None = None  # the policy's own step limit when --max-steps replaced it
 
 
 def _fail(msg: str) -> int:
@@ -247,8 +248,8 @@ def with_step_limit(methods: list[Method], max_steps: int | None) -> list[Method
     The observation has no clock, so a policy runs unchanged under another limit."""
     if max_steps is None:
         return methods
-    return [dataclasses.replace(m, task=dataclasses.replace(m.task, max_steps=int(max_steps)).validate())
-            for m in methods]
+    return [dataclasses.replace(m, task=dataclasses.replace(m.task, max_steps=int(max_steps)).validate(),
+                                own_max_steps=m.task.max_steps) for m in methods]
 
 
 def physics_randomized(obj: ObjectSpec, args) -> bool:
@@ -467,7 +468,7 @@ def _ranges_note(args) -> str:
 
 
 def _step_limit_note(args) -> str:
-    """``, step limit 200 (each policy's own otherwise)`` for the headings when --max-steps is given."""
+    """``, step limit 200 control steps (--max-steps)`` for the headings when --max-steps is given."""
     return "" if args.max_steps is None else f", step limit {args.max_steps} control steps (--max-steps)"
 
 
@@ -539,7 +540,7 @@ def build_report(args, methods: list[Method], summaries: dict, physics: str, fig
         "seed": int(args.seed),
         "ranges": _ranges(args),   # randomization ranges given on the command line; the rest: Table 1
         "randomize_physics": bool(args.randomize_physics),
-        "max_steps_override": args.max_steps,  # --max-steps (None: each policy's own; task.max_steps says which)
+        "max_steps_override": args.max_steps,  # --max-steps (None: each policy's own; see policy_max_steps)
         # objects whose mass and friction were their file's own, not drawn per episode
         "fixed_physics_objects": [o.name for o in objects if not physics_randomized(o, args)],
         "device": _device(),
@@ -550,7 +551,9 @@ def build_report(args, methods: list[Method], summaries: dict, physics: str, fig
     }
 
     def one(m: Method) -> dict:
-        return {"checkpoint": m.spec, "method": m.name, "task": to_dict(m.task), "objects": summaries[m.name]}
+        own = m.task.max_steps if m.own_max_steps is None else m.own_max_steps
+        return {"checkpoint": m.spec, "method": m.name, "task": to_dict(m.task), "policy_max_steps": own,
+                "objects": summaries[m.name]}
 
     if len(methods) == 1:
         return {**one(methods[0]), **common}
