@@ -31,7 +31,7 @@ def _geom_outlines(model, data, body: int) -> list[np.ndarray]:
     """World xy (h + 1, 2) closed outline of each colliding geom of ``body`` (its points' convex
     hull in the table plane: a box's rectangle, a prism's polygon), m."""
     from pushjax.footprint import colliding_geoms, geom_points  # noqa: PLC0415
-    from pushjax.geometry import convex_hull_2d  # noqa: PLC0415
+    from pushjax.shapes import convex_hull_2d  # noqa: PLC0415
 
     out = []
     for g in colliding_geoms(model, body):

@@ -127,7 +127,7 @@ class TaskConfig:
     # The same for the pusher's distance to the object (d1, Eq. 4), our addition, off by default:
     # + k * (d1_prev - gamma * d1), Phi(s) = -k * d1, Phi(terminal) = 0. The reach branch
     # exp(-d1) - 2 is nearly flat over the table: a 2 cm step toward the object changes it by
-    # ~0.016 at 20 cm away (k = 20 pays 0.4 for the same step), and half the stalls of the family
+    # ~0.016 at 20 cm away (k = 20 pays 0.4 for the same step), and 8 of the 18 stalls of the family
     # policy on a long T are a pusher that slid off the object and ended 18-49 cm away against
     # the workspace clip (BENCHMARKS.md, nineteenth session). Potential-based, it changes no
     # optimal policy; it only tells the learner sooner. k in reward per metre.

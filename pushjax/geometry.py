@@ -1,5 +1,5 @@
 """Rotation helpers written once for numpy and jax.numpy (``xp``), used by the task, the IK,
-the controller, hand-eye calibration and perception; and a 2-D convex hull (shapes, figures).
+the controller, hand-eye calibration and perception.
 
 Frames: world = robot base (z up). Angles in radians.
 """
@@ -40,20 +40,3 @@ def quat_to_mat(q) -> np.ndarray:
     out = np.zeros(9)
     mujoco.mju_quat2Mat(out, np.asarray(q, np.float64))
     return out.reshape(3, 3)
-
-
-def convex_hull_2d(points: np.ndarray) -> np.ndarray:
-    """Counter-clockwise convex hull (h, 2) of points (n, 2) (Andrew's monotone chain)."""
-    pts = sorted(map(tuple, points))
-    def cross(o, a, b):
-        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-    lower, upper = [], []
-    for p in pts:
-        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
-            lower.pop()
-        lower.append(p)
-    for p in reversed(pts):
-        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
-            upper.pop()
-        upper.append(p)
-    return np.array(lower[:-1] + upper[:-1])

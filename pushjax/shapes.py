@@ -42,7 +42,6 @@ import numpy as np
 
 from pushjax.atomic import atomic_write
 from pushjax.errors import PushjaxError
-from pushjax.geometry import convex_hull_2d
 
 HALF_HEIGHT_M = 0.02        # every object 4 cm tall (as mjcf/objects/generate.py)
 NOMINAL_MASS_KG = 0.35      # Table 1's middle; environments redraw it per episode
@@ -180,6 +179,23 @@ def _com_in_material(com_xy, pieces: list[np.ndarray]) -> bool:
         if np.all(edge[:, 0] * rel[:, 1] - edge[:, 1] * rel[:, 0] >= -1e-12):
             return True
     return False
+
+
+def convex_hull_2d(points: np.ndarray) -> np.ndarray:
+    """Counter-clockwise convex hull (h, 2) of points (n, 2) (Andrew's monotone chain)."""
+    pts = sorted(map(tuple, points))
+    def cross(o, a, b):
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+    lower, upper = [], []
+    for p in pts:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
+            lower.pop()
+        lower.append(p)
+    for p in reversed(pts):
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
+            upper.pop()
+        upper.append(p)
+    return np.array(lower[:-1] + upper[:-1])
 
 
 def _hull_edges(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
