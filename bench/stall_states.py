@@ -59,12 +59,11 @@ def main(argv=None) -> int:
     import matplotlib.pyplot as plt  # noqa: PLC0415
 
     from pushjax import task  # noqa: PLC0415
+    from pushjax.cli_args import resolve_checkpoint  # noqa: PLC0415
     from pushjax.config import EnvConfig, RandomizationConfig  # noqa: PLC0415
+    from pushjax.errors import PushjaxError  # noqa: PLC0415
     from pushjax.evaluation import runner as R  # noqa: PLC0415
     from pushjax.policy import load_policy  # noqa: PLC0415
-
-    from pushjax.cli_args import resolve_checkpoint  # noqa: PLC0415
-    from pushjax.errors import PushjaxError  # noqa: PLC0415
 
     try:
         pol = load_policy(resolve_checkpoint(args.checkpoint))

@@ -218,17 +218,19 @@ def shaping_terms(view: TaskView, prev_view: TaskView, out: Outcome, task: TaskC
     (Phi(terminal) = 0): ``shaping`` on the object-target distance d2
     (``progress_shaping_per_m``), ``reach_shaping`` on the pusher-object distance d1
     (``reach_shaping_per_m``). Each is absent when its k is 0 (the paper)."""
-    terms = {}
     terminal = out.success | out.failure
-    gamma = task.shaping_discount
+
+    def step(k, d_prev, d):  # k (Phi(s) - gamma Phi(s')) with Phi = -k d, and Phi(terminal) = 0
+        return k * (d_prev - task.shaping_discount * xp.where(terminal, xp.zeros(()), d))
+
+    terms = {}  # "shaping" (not "progress_shaping"): the name earlier runs' logs use
     if task.progress_shaping_per_m:
-        d2_prev = xp.linalg.norm(prev_view.target_xy - prev_view.object_xy)
-        phi_next = xp.where(terminal, xp.zeros(()), out.d2)
-        terms["shaping"] = task.progress_shaping_per_m * (d2_prev - gamma * phi_next)
+        terms["shaping"] = step(task.progress_shaping_per_m,
+                                xp.linalg.norm(prev_view.target_xy - prev_view.object_xy), out.d2)
     if task.reach_shaping_per_m:
-        d1_prev = xp.linalg.norm(prev_view.object_xy - prev_view.pusher_xy)
-        d1 = xp.linalg.norm(view.object_xy - view.pusher_xy)
-        terms["reach_shaping"] = task.reach_shaping_per_m * (d1_prev - gamma * xp.where(terminal, xp.zeros(()), d1))
+        terms["reach_shaping"] = step(task.reach_shaping_per_m,
+                                      xp.linalg.norm(prev_view.object_xy - prev_view.pusher_xy),
+                                      xp.linalg.norm(view.object_xy - view.pusher_xy))
     return terms
 
 

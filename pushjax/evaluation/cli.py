@@ -123,8 +123,7 @@ class Method:
     name: str
     spec: str                       # "scripted" or the checkpoint path as given
     policy: object
-    task: object                    # TaskConfig the policy runs in
-    own_max_steps: int | None = None  # the policy's own step limit when --max-steps replaced it
+    task: object                    # TaskConfig the policy runs in (policy.task: the policy's own)
 
 
 def _fail(msg: str) -> int:
@@ -248,8 +247,8 @@ def with_step_limit(methods: list[Method], max_steps: int | None) -> list[Method
     The observation has no clock, so a policy runs unchanged under another limit."""
     if max_steps is None:
         return methods
-    return [dataclasses.replace(m, task=dataclasses.replace(m.task, max_steps=int(max_steps)).validate(),
-                                own_max_steps=m.task.max_steps) for m in methods]
+    return [dataclasses.replace(m, task=dataclasses.replace(m.task, max_steps=int(max_steps)).validate())
+            for m in methods]
 
 
 def physics_randomized(obj: ObjectSpec, args) -> bool:
@@ -435,10 +434,8 @@ def write_partial(path: pathlib.Path, args, methods: list[Method], results: dict
     specs = {m.name: m.spec for m in methods}
     done = sum(len(v) for v in results.values())
     atomic_write_json(path, {
-        "partial": True, "runs_done": done, "runs_total": runs_total,
-        "backend": args.backend, "episodes_per_object": int(args.episodes), "seed": int(args.seed),
-        "ranges": _ranges(args), "randomize_physics": bool(args.randomize_physics),
-        "max_steps_override": args.max_steps, "checkpoints": [m.spec for m in methods],
+        "partial": True, "runs_done": done, "runs_total": runs_total, **_settings(args),
+        "checkpoints": [m.spec for m in methods],
         "methods": {m: {"checkpoint": specs[m], "objects": {r.object_name: R.summarize(r) for r in runs}}
                     for m, runs in results.items()},
         "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
@@ -465,6 +462,18 @@ def _ranges_note(args) -> str:
              "object_yaw_range_rad": ("start yaw", " rad")}
     parts = [f"{units[k][0]} U({lo:g}, {hi:g}){units[k][1]}" for k, (lo, hi) in _ranges(args).items()]
     return "".join(f", {x}" for x in parts)
+
+
+def _settings(args) -> dict:
+    """What the command line set for every run: the report's and the partial file's header."""
+    return {
+        "backend": args.backend,
+        "episodes_per_object": int(args.episodes),
+        "seed": int(args.seed),
+        "ranges": _ranges(args),   # randomization ranges given on the command line; the rest: Table 1
+        "randomize_physics": bool(args.randomize_physics),
+        "max_steps_override": args.max_steps,  # --max-steps (None: each policy's own; see policy_max_steps)
+    }
 
 
 def _step_limit_note(args) -> str:
@@ -534,13 +543,8 @@ def build_report(args, methods: list[Method], summaries: dict, physics: str, fig
     from pushjax.config import to_dict
 
     common = {
-        "backend": args.backend,
+        **_settings(args),
         "physics": physics,
-        "episodes_per_object": int(args.episodes),
-        "seed": int(args.seed),
-        "ranges": _ranges(args),   # randomization ranges given on the command line; the rest: Table 1
-        "randomize_physics": bool(args.randomize_physics),
-        "max_steps_override": args.max_steps,  # --max-steps (None: each policy's own; see policy_max_steps)
         # objects whose mass and friction were their file's own, not drawn per episode
         "fixed_physics_objects": [o.name for o in objects if not physics_randomized(o, args)],
         "device": _device(),
@@ -551,9 +555,8 @@ def build_report(args, methods: list[Method], summaries: dict, physics: str, fig
     }
 
     def one(m: Method) -> dict:
-        own = m.task.max_steps if m.own_max_steps is None else m.own_max_steps
-        return {"checkpoint": m.spec, "method": m.name, "task": to_dict(m.task), "policy_max_steps": own,
-                "objects": summaries[m.name]}
+        return {"checkpoint": m.spec, "method": m.name, "task": to_dict(m.task),
+                "policy_max_steps": m.policy.task.max_steps, "objects": summaries[m.name]}
 
     if len(methods) == 1:
         return {**one(methods[0]), **common}
