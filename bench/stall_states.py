@@ -8,7 +8,9 @@ frame (x forward, y left), m. It also prints, per stall, the final distance to t
 pusher's distance to the object's CoM, whether they touched in the last step (the task's contact
 test), the last action's xy part (action units, +-1 = +-2 cm), and the angle between the
 CoM->target and CoM->pusher lines (180 deg: the pusher sits right behind the object for the push
-the target needs).
+the target needs). Each stall gets one class: ``edge`` (the pusher ended within 1 mm of its
+workspace clip, ``TaskConfig.ee_*_range_m``), ``unpushed`` (the CoM moved less than 1 cm in the
+whole episode), else ``beside``. A JSON file with the same name as ``--out`` keeps the numbers.
 
     python bench/stall_states.py --checkpoint checkpoints/contact_family_ft30 \\
         --object-xml mjcf/objects/eval_set/eval09_T.xml --randomize-physics --episodes 200 \\
@@ -17,6 +19,7 @@ the target needs).
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import pathlib
 import sys
@@ -39,6 +42,20 @@ def _geom_outlines(model, data, body: int) -> list[np.ndarray]:
         hull = convex_hull_2d(world[:, :2])
         out.append(np.concatenate([hull, hull[:1]]))
     return out
+
+
+EDGE_TOL_M = 1e-3      # a pusher this close to its workspace clip counts as pinned there, m
+UNPUSHED_TOL_M = 0.01  # a CoM that moved less than this in the episode was never pushed, m
+
+
+def stall_class(pusher_xy: np.ndarray, com_path: np.ndarray, task_cfg) -> str:
+    """``edge``, ``unpushed`` or ``beside`` for one stalled episode (the module docstring)."""
+    at_edge = any(min(abs(v - lo), abs(hi - v)) <= EDGE_TOL_M
+                  for v, (lo, hi) in zip(pusher_xy, (task_cfg.ee_x_range_m, task_cfg.ee_y_range_m)))
+    if at_edge:
+        return "edge"
+    moved = float(np.linalg.norm(com_path - com_path[0], axis=1).max())
+    return "unpushed" if moved < UNPUSHED_TOL_M else "beside"
 
 
 def main(argv=None) -> int:
@@ -95,12 +112,20 @@ def main(argv=None) -> int:
         stalls.append(dict(episode=i, d2=res.final_distance_m, d1=float(np.linalg.norm(to_pusher)), touching=touching[-1],
                            action=float(np.linalg.norm(tr.actions[-1][:2])), angle=angle, path=np.array(path),
                            pusher=np.array(pusher), target=target,
+                           kind=stall_class(pusher[-1], np.array(path), pol.task),
                            outline=_geom_outlines(env.model, env.data, env.core.ids.object_body)))
         print(f"episode {i:>3}: {res.final_distance_m * 100:5.1f} cm short, pusher {stalls[-1]['d1'] * 100:4.1f} cm "
               f"from the CoM, {'touching' if touching[-1] else 'apart   '}, last xy action {tr.actions[-1][0]:+.2f} "
               f"{tr.actions[-1][1]:+.2f} (|.| {stalls[-1]['action']:.2f}), "
-              f"target-object-pusher angle {angle:5.1f} deg, pusher at ({pusher[-1][0]:.3f}, {pusher[-1][1]:.3f}) m", flush=True)
-    print(f"{len(stalls)} stalled of {args.episodes}")
+              f"target-object-pusher angle {angle:5.1f} deg, pusher at ({pusher[-1][0]:.3f}, {pusher[-1][1]:.3f}) m, "
+              f"{stalls[-1]['kind']}", flush=True)
+    kinds = {k: sum(s["kind"] == k for s in stalls) for k in ("edge", "beside", "unpushed")}
+    print(f"{len(stalls)} stalled of {args.episodes}: " + ", ".join(f"{n} {k}" for k, n in kinds.items()))
+    keep = ("episode", "d2", "d1", "touching", "action", "angle", "kind")
+    out.with_suffix(".json").write_text(json.dumps(
+        {"checkpoint": args.checkpoint, "object_xml": args.object_xml, "randomize_physics": args.randomize_physics,
+         "episodes": args.episodes, "seed": args.seed, "stalled": len(stalls), "kinds": kinds,
+         "stalls": [{k: s[k] for k in keep} | {"pusher_xy": s["pusher"][-1].tolist()} for s in stalls]}, indent=1))
     if not stalls:
         return 0
     cols = min(6, len(stalls))
@@ -123,7 +148,7 @@ def main(argv=None) -> int:
                                    ws.ee_y_range_m[1] - ws.ee_y_range_m[0], fill=False, ls=":", color="grey"))
         ax.set_aspect("equal")
         ax.set_xticks([]), ax.set_yticks([])
-        ax.set_title(f"ep {s['episode']}: {s['d2'] * 100:.1f} cm, {s['angle']:.0f} deg", fontsize=8)
+        ax.set_title(f"ep {s['episode']}: {s['d2'] * 100:.1f} cm, {s['angle']:.0f} deg, {s['kind']}", fontsize=8)
     for ax in list(axes.flat)[len(stalls):]:
         ax.axis("off")
     fig.suptitle(f"{pathlib.Path(args.checkpoint).name} on {name}: end states of the stalled episodes "
