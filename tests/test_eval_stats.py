@@ -1,7 +1,8 @@
-"""The Wilson score interval behind eval.py's "95% CI" column, against hand-computed cases."""
+"""The Wilson score interval behind eval.py's "95% CI" column and the exact McNemar test behind
+bench/paired_success.py, against hand-computed cases."""
 import pytest
 
-from pushjax.evaluation.stats import wilson_interval
+from pushjax.evaluation.stats import mcnemar_exact, wilson_interval
 
 
 def test_wilson_interval_matches_a_hand_computed_case():
@@ -26,3 +27,22 @@ def test_wilson_interval_narrows_with_more_episodes():
 def test_wilson_interval_refuses_more_successes_than_trials():
     with pytest.raises(ValueError, match="successes must be in"):
         wilson_interval(51, 50)
+
+
+def test_mcnemar_is_one_without_discordant_episodes():
+    assert mcnemar_exact(0, 0) == 1.0
+
+
+def test_mcnemar_matches_a_hand_computed_binomial_tail():
+    # 1 vs 6 discordant: 2 * (C(7,0) + C(7,1)) / 2^7 = 16 / 128
+    assert mcnemar_exact(1, 6) == pytest.approx(0.125)
+    assert mcnemar_exact(6, 1) == pytest.approx(0.125)
+
+
+def test_mcnemar_is_capped_at_one_for_a_balanced_split():
+    assert mcnemar_exact(5, 5) == 1.0
+
+
+def test_mcnemar_rejects_negative_counts():
+    with pytest.raises(ValueError):
+        mcnemar_exact(-1, 3)
