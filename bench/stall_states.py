@@ -8,9 +8,11 @@ frame (x forward, y left), m. It also prints, per stall, the final distance to t
 pusher's distance to the object's CoM, whether they touched in the last step (the task's contact
 test), the last action's xy part (action units, +-1 = +-2 cm), and the angle between the
 CoM->target and CoM->pusher lines (180 deg: the pusher sits right behind the object for the push
-the target needs). Each stall gets one class: ``edge`` (the pusher ended within 1 mm of its
-workspace clip, ``TaskConfig.ee_*_range_m``), ``unpushed`` (the CoM moved less than 1 cm in the
-whole episode), else ``beside``. A JSON file with the same name as ``--out`` keeps the numbers.
+the target needs). Each stall gets one class, the first that fits: ``edge`` (the pusher ended
+within 1 mm of its workspace clip, ``TaskConfig.ee_*_range_m``), ``unpushed`` (the CoM moved less
+than 1 cm in the whole episode), ``near`` (the pusher within 10 cm of the CoM: at the object, the
+largest evaluation shapes reach ~10 cm from it), else ``away``. A JSON file with the same name as
+``--out`` keeps the numbers.
 
     python bench/stall_states.py --checkpoint checkpoints/contact_family_ft30 \\
         --object-xml mjcf/objects/eval_set/eval09_T.xml --randomize-physics --episodes 200 \\
@@ -46,16 +48,20 @@ def _geom_outlines(model, data, body: int) -> list[np.ndarray]:
 
 EDGE_TOL_M = 1e-3      # a pusher this close to its workspace clip counts as pinned there, m
 UNPUSHED_TOL_M = 0.01  # a CoM that moved less than this in the episode was never pushed, m
+NEAR_M = 0.10          # a pusher this close to the CoM at the end is at the object, m
+STALL_CLASSES = ("edge", "unpushed", "near", "away")
 
 
 def stall_class(pusher_xy: np.ndarray, com_path: np.ndarray, task_cfg) -> str:
-    """``edge``, ``unpushed`` or ``beside`` for one stalled episode (the module docstring)."""
+    """One of ``STALL_CLASSES`` for a stalled episode (the module docstring): ``pusher_xy`` its
+    final pusher position, ``com_path`` (T, 2) the object's CoM over the episode, world frame, m."""
     at_edge = any(min(abs(v - lo), abs(hi - v)) <= EDGE_TOL_M
                   for v, (lo, hi) in zip(pusher_xy, (task_cfg.ee_x_range_m, task_cfg.ee_y_range_m)))
     if at_edge:
         return "edge"
-    moved = float(np.linalg.norm(com_path - com_path[0], axis=1).max())
-    return "unpushed" if moved < UNPUSHED_TOL_M else "beside"
+    if float(np.linalg.norm(com_path - com_path[0], axis=1).max()) < UNPUSHED_TOL_M:
+        return "unpushed"
+    return "near" if float(np.linalg.norm(np.asarray(pusher_xy) - com_path[-1])) <= NEAR_M else "away"
 
 
 def main(argv=None) -> int:
@@ -119,7 +125,7 @@ def main(argv=None) -> int:
               f"{tr.actions[-1][1]:+.2f} (|.| {stalls[-1]['action']:.2f}), "
               f"target-object-pusher angle {angle:5.1f} deg, pusher at ({pusher[-1][0]:.3f}, {pusher[-1][1]:.3f}) m, "
               f"{stalls[-1]['kind']}", flush=True)
-    kinds = {k: sum(s["kind"] == k for s in stalls) for k in ("edge", "beside", "unpushed")}
+    kinds = {k: sum(s["kind"] == k for s in stalls) for k in STALL_CLASSES}
     print(f"{len(stalls)} stalled of {args.episodes}: " + ", ".join(f"{n} {k}" for k, n in kinds.items()))
     keep = ("episode", "d2", "d1", "touching", "action", "angle", "kind")
     out.with_suffix(".json").write_text(json.dumps(

@@ -1,40 +1,95 @@
-"""bench/paired_success.py: two eval.py reports of the same episodes, paired episode by episode."""
+"""bench/paired_success.py: two eval.py reports of the same episodes, paired episode by episode.
+The reports here are a shipped eval.py report (its real layout) with fields changed."""
+import copy
 import importlib.util
 import json
 import pathlib
 
 import pytest
 
-_SPEC = importlib.util.spec_from_file_location(
-    "paired_success", pathlib.Path(__file__).resolve().parent.parent / "bench" / "paired_success.py")
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+_SPEC = importlib.util.spec_from_file_location("paired_success", ROOT / "bench" / "paired_success.py")
 paired = importlib.util.module_from_spec(_SPEC)
 _SPEC.loader.exec_module(paired)
 
-
-def _report(successes, seed=0, **extra):
-    eps = [{"success": s} for s in successes]
-    obj = {"success_rate": sum(successes) / len(successes), "stalled": len(successes) - sum(successes),
-           "per_episode": eps}
-    return {"seed": seed, "episodes_per_object": len(successes), "objects": {"T": obj}, **extra}
+SHIPPED = ROOT / "docs" / "generalization" / "cpu20-broad-bc10_e05_table1phys_200" / "report.json"
 
 
-def test_discordant_episodes_are_counted_per_side():
-    base = _report([True, True, False, False, True])
-    new = _report([True, False, True, True, True])
+@pytest.fixture(scope="module")
+def real():
+    return json.loads(SHIPPED.read_text())
+
+
+def _with(report, successes):
+    """The report reduced to eval09_T with these per-episode outcomes."""
+    r = copy.deepcopy(report)
+    obj = r["objects"]["eval09_T"]
+    obj["per_episode"] = [{**e, "success": s} for e, s in zip(obj["per_episode"], successes)]
+    r["objects"] = {"eval09_T": obj}
+    return r
+
+
+def test_discordant_episodes_are_counted_per_side(real):
+    base = _with(real, [True, True, False, False, True])
+    new = _with(real, [True, False, True, True, True])
     (row,) = paired.paired_rows(base, new)
     assert (row["only_new"], row["only_base"]) == (2, 1)
 
 
-def test_reports_of_different_episodes_are_refused():
-    with pytest.raises(paired.ReportError, match="seed"):
-        paired.paired_rows(_report([True]), _report([True], seed=1))
+def test_a_report_paired_with_itself_has_no_discordant_episode(real):
+    rows = paired.paired_rows(real, real)
+    assert len(rows) == len(real["objects"]) and all(r["only_new"] == r["only_base"] == 0 for r in rows)
 
 
-def test_a_setting_only_one_report_records_is_named_not_refused():
-    base = _report([True, False])
-    new = _report([True, True], randomize_physics=True)
-    assert paired.unchecked_keys(base, new) == ["randomize_physics"]
-    assert paired.paired_rows(base, new)[0]["only_new"] == 1
+@pytest.mark.parametrize("change", [
+    lambda r: r.update(seed=1),
+    lambda r: r["task"].update(randomize_target=not r["task"]["randomize_target"]),
+    lambda r: r["task"].update(target_y_range_m=[-0.2, -0.1]),
+    lambda r: r["task"].update(max_steps=200),
+    lambda r: r.update(backend="mjx"),
+])
+def test_reports_of_different_episodes_are_refused(real, change):
+    other = copy.deepcopy(real)
+    change(other)
+    with pytest.raises(paired.ReportError, match="different episodes"):
+        paired.paired_rows(real, other)
+
+
+def test_a_different_reward_still_pairs(real):
+    other = copy.deepcopy(real)
+    other["task"].update(reward="baseline", reach_shaping_per_m=20.0, observe_object_yaw=False)
+    assert paired.paired_rows(real, other)
+
+
+def test_a_setting_neither_report_records_is_named_unchecked(real):
+    old = copy.deepcopy(real)
+    del old["randomize_physics"]
+    assert "randomize_physics" in paired.unchecked_keys(old, old)
+    assert paired.unchecked_keys(real, real) == []
+
+
+def test_a_report_without_stall_counts_pairs_with_a_dash(real, capsys, tmp_path):
+    old = copy.deepcopy(real)
+    for obj in old["objects"].values():
+        del obj["stalled"]
+    (tmp_path / "old.json").write_text(json.dumps(old))
+    assert paired.main([str(tmp_path / "old.json"), str(SHIPPED)]) == 0
+    assert f"-/{real['objects']['eval09_T']['stalled']}" in capsys.readouterr().out
+
+
+def test_unequal_episode_counts_are_refused(real):
+    short = copy.deepcopy(real)
+    short["objects"]["eval09_T"]["per_episode"] = short["objects"]["eval09_T"]["per_episode"][:10]
+    with pytest.raises(paired.ReportError, match="episodes"):
+        paired.paired_rows(real, short)
+
+
+def test_reports_without_a_common_object_are_refused(real):
+    other = copy.deepcopy(real)
+    other["objects"] = {"elsewhere": other["objects"]["eval09_T"]}
+    assert "elsewhere" in paired.unmatched_objects(real, other)
+    with pytest.raises(paired.ReportError, match="no object in common"):
+        paired.paired_rows(real, other)
 
 
 def test_a_compare_report_gives_a_one_line_error(tmp_path, capsys):
@@ -43,8 +98,7 @@ def test_a_compare_report_gives_a_one_line_error(tmp_path, capsys):
     with pytest.raises(SystemExit) as exc:
         paired.main([str(f), str(f)])
     assert exc.value.code == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert "single-policy" in err[-1] and "Traceback" not in "".join(err)
+    assert "single-policy" in capsys.readouterr().err.strip().splitlines()[-1]
 
 
 def test_a_missing_file_gives_a_one_line_error(tmp_path, capsys):

@@ -1,5 +1,5 @@
 """bench/stall_states.py's class for a stalled episode: pinned at the workspace clip, never
-pushed, or resting beside the object."""
+pushed, or ended near the object or away from it."""
 import importlib.util
 import pathlib
 
@@ -13,21 +13,33 @@ _SPEC = importlib.util.spec_from_file_location(
 stall_states = importlib.util.module_from_spec(_SPEC)
 _SPEC.loader.exec_module(stall_states)
 
-TASK = TaskConfig()
-PUSHED = np.array([[0.50, 0.10], [0.50, 0.05], [0.50, -0.05]])  # the CoM moved 15 cm
+# a workspace unlike the default, so only the pusher's own clip (ee_*_range_m) can say "edge"
+TASK = TaskConfig(ee_x_range_m=(0.35, 0.65), ee_y_range_m=(-0.25, 0.35))
+PUSHED = np.array([[0.50, 0.10], [0.50, 0.05], [0.50, -0.05]])  # the CoM moved 15 cm, ends at (0.5, -0.05)
 
 
-@pytest.mark.parametrize("pusher", [(0.55, TASK.ee_y_range_m[0]), (TASK.ee_x_range_m[1] - 5e-4, 0.0),
-                                    (TASK.ee_x_range_m[0], TASK.ee_y_range_m[1])])
+@pytest.mark.parametrize("pusher", [(0.55, -0.25), (0.65 - 5e-4, 0.0), (0.35, 0.35)])
 def test_a_pusher_at_its_workspace_clip_is_edge(pusher):
     assert stall_states.stall_class(np.array(pusher), PUSHED, TASK) == "edge"
 
 
-def test_a_pusher_inside_the_workspace_beside_a_pushed_object_is_beside():
-    pusher = np.array([0.55, TASK.ee_y_range_m[0] + 0.01])
-    assert stall_states.stall_class(pusher, PUSHED, TASK) == "beside"
+def test_two_millimetres_inside_the_clip_is_not_edge():
+    assert stall_states.stall_class(np.array([0.55, -0.25 + 0.002]), PUSHED, TASK) != "edge"
+
+
+def test_a_pusher_within_10_cm_of_the_pushed_object_is_near():
+    assert stall_states.stall_class(np.array([0.55, -0.10]), PUSHED, TASK) == "near"
+
+
+def test_a_pusher_far_from_the_pushed_object_is_away():
+    assert stall_states.stall_class(np.array([0.50, 0.20]), PUSHED, TASK) == "away"
 
 
 def test_an_object_that_never_moved_1_cm_is_unpushed():
     still = np.array([[0.50, 0.10], [0.505, 0.10], [0.50, 0.103]])
     assert stall_states.stall_class(np.array([0.5, 0.2]), still, TASK) == "unpushed"
+
+
+def test_edge_wins_over_unpushed():
+    still = np.array([[0.50, 0.10], [0.50, 0.10]])
+    assert stall_states.stall_class(np.array([0.5, -0.25]), still, TASK) == "edge"
