@@ -11,7 +11,7 @@ side (on 200 episodes, 0.91 vs 0.93 is well inside either rate's 95 % interval).
         docs/generalization/cpu20-broad-bc10_e05_table1phys_200/report.json
 
 Each report must come from a single-policy ``eval.py --json`` run. The reports must agree on every
-setting that defines the episodes (``PAIRING_KEYS``, the step limit used, and every task field but
+setting that defines the episodes (``PAIRING_KEYS`` and every task field, the step limit used among them, but
 the reward's and the observation's, ``UNPAIRED_TASK_FIELDS``); a setting only one report records,
 or neither (reports older than the setting), is named as unchecked. Objects are matched by name
 (a report does not record the object file's path); objects in one report only are named and skipped.
@@ -56,25 +56,18 @@ def load_report(path: str) -> dict:
     return report
 
 
-def _step_limit(report: dict):
-    """The step limit the episodes ran under: --max-steps if given, else the policy's own."""
-    if report.get("max_steps_override") is not None:
-        return report["max_steps_override"]
-    return report["task"].get("max_steps")
-
-
 def _settings(report: dict) -> dict:
-    """Every episode-defining setting the report records, by name (task fields as task.NAME)."""
+    """Every episode-defining setting the report records, by name (task fields as task.NAME;
+    ``task.max_steps`` is the limit the episodes ran under, ``--max-steps`` included)."""
     out = {k: report[k] for k in PAIRING_KEYS if k in report}
-    out |= {f"task.{k}": v for k, v in report["task"].items() if k not in UNPAIRED_TASK_FIELDS and k != "max_steps"}
-    out["step_limit"] = _step_limit(report)
+    out |= {f"task.{k}": v for k, v in report["task"].items() if k not in UNPAIRED_TASK_FIELDS}
     return out
 
 
 def unchecked_keys(base: dict, new: dict) -> list[str]:
     """Pairing settings not recorded by both reports (reports older than the setting)."""
     a, b = _settings(base), _settings(new)
-    names = [k for k in PAIRING_KEYS] + sorted({*a, *b} - set(PAIRING_KEYS))
+    names = list(PAIRING_KEYS) + sorted({*a, *b} - set(PAIRING_KEYS))
     return [k for k in names if k not in a or k not in b]
 
 

@@ -99,29 +99,28 @@ def main(argv=None) -> int:
     keys = R.mujoco_keys(args.seed, args.episodes)
     stalls = []
     for i in range(args.episodes):
-        path, pusher, touching = [], [], []
+        path, pusher = [], []
 
-        def record(e):  # the object's CoM, the pusher, and the task's contact test over the step
-            v = e._last_view
-            path.append(np.array(v.object_xy))
-            pusher.append(np.array(v.pusher_xy))
-            touching.append(bool(task.contact_geometry(v, pol.task, np).in_contact))
+        def record(e):  # the object's CoM and the pusher after each control step
+            path.append(np.array(e._last_view.object_xy))
+            pusher.append(np.array(e._last_view.pusher_xy))
 
         res, tr = R.run_mujoco_episode(env, pol, keys[i], record=True, on_step=record)
         if not res.stalled:
             continue
+        touching = bool(task.contact_geometry(env._last_view, pol.task, np).in_contact)  # the task's test, last step
         target = np.asarray(env.params.target_xy, float)
         com = path[-1]
         to_target, to_pusher = target - com, pusher[-1] - com
         angle = math.degrees(math.acos(np.clip(np.dot(to_target, to_pusher) /
                                                (np.linalg.norm(to_target) * np.linalg.norm(to_pusher) + 1e-12), -1, 1)))
-        stalls.append(dict(episode=i, d2=res.final_distance_m, d1=float(np.linalg.norm(to_pusher)), touching=touching[-1],
+        stalls.append(dict(episode=i, d2=res.final_distance_m, d1=float(np.linalg.norm(to_pusher)), touching=touching,
                            action=float(np.linalg.norm(tr.actions[-1][:2])), angle=angle, path=np.array(path),
                            pusher=np.array(pusher), target=target,
                            kind=stall_class(pusher[-1], np.array(path), pol.task),
                            outline=_geom_outlines(env.model, env.data, env.core.ids.object_body)))
         print(f"episode {i:>3}: {res.final_distance_m * 100:5.1f} cm short, pusher {stalls[-1]['d1'] * 100:4.1f} cm "
-              f"from the CoM, {'touching' if touching[-1] else 'apart   '}, last xy action {tr.actions[-1][0]:+.2f} "
+              f"from the CoM, {'touching' if touching else 'apart   '}, last xy action {tr.actions[-1][0]:+.2f} "
               f"{tr.actions[-1][1]:+.2f} (|.| {stalls[-1]['action']:.2f}), "
               f"target-object-pusher angle {angle:5.1f} deg, pusher at ({pusher[-1][0]:.3f}, {pusher[-1][1]:.3f}) m, "
               f"{stalls[-1]['kind']}", flush=True)
