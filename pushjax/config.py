@@ -53,6 +53,15 @@ class RandomizationConfig:
     object_yaw_range_rad: tuple[float, float] = (-0.15, 0.15)  # Table 1
     randomize_physics: bool = True  # False: mass and friction come from the object file
     randomize_pose: bool = True
+    # Not in the paper (its pusher always starts at the same place): in this fraction of the
+    # episodes the pusher starts anywhere in the end-effector workspace (TaskConfig.ee_*_range_m,
+    # uniform) at least ``pusher_start_clearance_m`` outside the object's bounding circle, instead
+    # of TaskConfig.pusher_start_xy_m +/- jitter. It shows the learner states the fixed start never
+    # does: the pusher past the object, beside it, at the workspace edge (where eval09_T's stalled
+    # pushers sit; NOTES.md). 0: the paper's start (default; evaluation keeps it unless
+    # eval.py --pusher-start-anywhere F). pushjax.randomization.pusher_start draws it.
+    pusher_start_anywhere_fraction: float = 0.0
+    pusher_start_clearance_m: float = 0.03  # > the pusher box's half-diagonal (1.75 cm), m
 
 
 MAX_SHAPE_DIRECTIONS = 64  # observe_object_shape's upper bound
@@ -267,6 +276,17 @@ def check_yaw_range(yaw_range, option: str) -> None:
                           f"every orientation), got {lo} {hi}")
 
 
+def check_pusher_start(rand: "RandomizationConfig", option: str) -> None:
+    """Raise ConfigError (one line naming ``option``) unless the pusher-start fraction is in
+    [0, 1] and the clearance a finite distance >= 0 (train.py and eval.py --pusher-start-anywhere)."""
+    f, c = rand.pusher_start_anywhere_fraction, rand.pusher_start_clearance_m
+    if not (math.isfinite(f) and 0.0 <= f <= 1.0):
+        raise ConfigError(f"{option} takes the fraction of episodes (0 to 1) whose pusher starts anywhere "
+                          f"in the workspace, got {f}")
+    if not (math.isfinite(c) and c >= 0.0):
+        raise ConfigError(f"pusher_start_clearance_m must be a finite distance >= 0 m, got {c}")
+
+
 @dataclass(frozen=True)
 class TrainConfig:
     """A whole training run."""
@@ -307,6 +327,7 @@ class TrainConfig:
             if self.env.family_seed < 0:
                 raise ConfigError(f"--family-seed must be >= 0, got {self.env.family_seed}")
         check_yaw_range(self.env.randomization.object_yaw_range_rad, "--object-yaw-range")
+        check_pusher_start(self.env.randomization, "--pusher-start-anywhere")
         if self.num_envs < 1:
             raise ConfigError(f"--num-envs must be >= 1, got {self.num_envs}")
         if self.epochs < 1:

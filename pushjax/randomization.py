@@ -61,6 +61,29 @@ def draw_episode(key: jax.Array, rand: RandomizationConfig, task: TaskConfig,
     return EpisodeParams(mass, friction, obj_xy, yaw, target, pusher)
 
 
+PUSHER_START_TRIES = 16  # candidates of pusher_start's rejection sampling
+
+
+def pusher_start(key: jax.Array, rand: RandomizationConfig, task: TaskConfig, object_xy, object_radius_m,
+                 home_xy) -> jax.Array:
+    """Where the pusher starts (2,), m, base frame: ``home_xy`` (the task's start +/- jitter) or,
+    with probability ``rand.pusher_start_anywhere_fraction``, a uniform draw over the end-effector
+    workspace (``task.ee_x_range_m`` x ``task.ee_y_range_m``) whose distance from ``object_xy``
+    is at least ``object_radius_m`` (the footprint's bounding circle about the CoM, m) plus
+    ``rand.pusher_start_clearance_m``: the start never touches the object. Rejection sampling
+    over PUSHER_START_TRIES candidates (the first clear one); none clear: ``home_xy``. Pure JAX
+    (jit, vmap), the same draw for every backend."""
+    k_use, k_x, k_y = jax.random.split(key, 3)
+    n = PUSHER_START_TRIES
+    xs = jax.random.uniform(k_x, (n,), minval=task.ee_x_range_m[0], maxval=task.ee_x_range_m[1])
+    ys = jax.random.uniform(k_y, (n,), minval=task.ee_y_range_m[0], maxval=task.ee_y_range_m[1])
+    cand = jnp.stack([xs, ys], axis=1)
+    clear = jnp.linalg.norm(cand - object_xy, axis=1) >= object_radius_m + rand.pusher_start_clearance_m
+    first = jnp.argmax(clear)
+    anywhere = jax.random.uniform(k_use, ()) < rand.pusher_start_anywhere_fraction
+    return jnp.where(anywhere & clear[first], cand[first], home_xy)
+
+
 class ObjectPhysicsFields(NamedTuple):
     body_mass: object
     body_inertia: object

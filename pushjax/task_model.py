@@ -27,6 +27,7 @@ READY_Q = np.array(franka.READY_Q)
 # nothing and add no contacts or constraint rows to the physics.
 PARK_X_M, PARK_Y0_M, PARK_DY_M, PARK_LIFT_M = 1.5, -1.0, 0.25, 0.3
 FAMILY_KEY = 7919  # fold_in constant of the per-episode object choice
+PUSHER_START_KEY = 104729  # fold_in constant of the per-episode pusher start (randomization.pusher_start)
 
 
 class StepEnd(NamedTuple):
@@ -99,6 +100,11 @@ class TaskModel:
                                             self.ids.nominal_mass, self.nominal_friction)
         if self.slots > 1:  # a family: which object this episode pushes (uniform)
             params = params._replace(slot=jax.random.randint(jax.random.fold_in(key, FAMILY_KEY), (), 0, self.slots))
+        if self.cfg.randomization.pusher_start_anywhere_fraction > 0:  # off: the episodes are bit for bit as before
+            radius = jnp.max(jnp.linalg.norm(jnp.asarray(self.ids_for(params.slot).footprint_xy), axis=-1))
+            params = params._replace(pusher_xy=randomization.pusher_start(
+                jax.random.fold_in(key, PUSHER_START_KEY), self.cfg.randomization, self.task_cfg,
+                params.object_xy, radius, params.pusher_xy))
         return params
 
     def ids_for(self, slot):

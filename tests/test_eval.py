@@ -449,7 +449,7 @@ def test_yaw_range_sets_only_the_start_yaw():
     from pushjax.config import RandomizationConfig, TaskConfig
     from pushjax.evaluation.cli import ObjectSpec, _env_config
     args = argparse.Namespace(mass_range=None, friction_range=None, randomize_physics=False,
-                              yaw_range=[-3.1416, 3.1416])
+                              yaw_range=[-3.1416, 3.1416], pusher_start_anywhere=None)
     cfg = _env_config(ObjectSpec("box", str(REPO / "mjcf/objects/eval_set/eval00_box.xml")), TaskConfig(), args)
     assert cfg.randomization.object_yaw_range_rad == (-3.1416, 3.1416)
     assert cfg.randomization.randomize_physics is False          # a file's mass and friction stay its own
@@ -581,3 +581,18 @@ def test_without_max_steps_each_policy_keeps_its_own_limit(tmp_path):
 def test_a_step_limit_below_one_is_refused(capsys, n):
     err = _check_error(capsys, main(["--policy", "scripted", "--objects", "block", "--max-steps", n]))
     assert "--max-steps" in err
+
+
+def test_pusher_start_anywhere_moves_the_evaluated_starts_and_is_reported(tmp_path, capsys):
+    js = tmp_path / "any.json"
+    assert main(["--policy", "scripted", "--objects", "square", "--episodes", "2", "--no-figures",
+                 "--json", str(js), "--quiet", "--pusher-start-anywhere", "1"]) == 0
+    assert "pusher start anywhere in 100% of episodes" in capsys.readouterr().out
+    rep = json.loads(js.read_text())
+    assert rep["ranges"] == {"pusher_start_anywhere_fraction": 1.0}
+
+
+@pytest.mark.parametrize("bad", ["-0.1", "1.5", "nan"])
+def test_a_bad_pusher_start_fraction_is_refused(capsys, bad):
+    err = _check_error(capsys, main(["--policy", "scripted", "--objects", "block", "--pusher-start-anywhere", bad]))
+    assert "--pusher-start-anywhere takes the fraction" in err

@@ -460,3 +460,17 @@ def test_reach_shaping_reaches_the_task_and_a_negative_one_is_one_line(capsys):
     assert train.main(["--reach-shaping", "-1", "--print-config"]) == 2
     err = capsys.readouterr().err.strip()
     assert "reach shaping" in err and len(err.splitlines()) == 1 and "Traceback" not in err
+
+
+def test_pusher_start_anywhere_reaches_the_training_randomization(capsys):
+    import train
+    assert train.main(["--pusher-start-anywhere", "0.5", "--print-config"]) == 0
+    cfg = json.loads(capsys.readouterr().out)
+    assert cfg["env"]["randomization"]["pusher_start_anywhere_fraction"] == 0.5
+
+
+def test_a_bad_pusher_start_fraction_is_one_line(capsys):
+    import train
+    assert train.main(["--pusher-start-anywhere", "2", "--print-config"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "--pusher-start-anywhere takes the fraction" in err and len(err.splitlines()) == 1

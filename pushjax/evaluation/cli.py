@@ -79,6 +79,10 @@ def build_parser() -> argparse.ArgumentParser:
     what.add_argument("--yaw-range", type=float, nargs=2, metavar=("LO", "HI"),
                       help="initial object yaw range, rad, instead of Table 1's -0.15 0.15 (-3.1416 3.1416: "
                            "every orientation; an evaluation axis for policies trained with --object-yaw-range)")
+    what.add_argument("--pusher-start-anywhere", type=float, metavar="F",
+                      help="in this fraction of the episodes (0 to 1) the pusher starts anywhere in the "
+                           "workspace, >= 3 cm clear of the object, instead of the task's start (an evaluation "
+                           "axis: recovery from where a pusher ends up after sliding off; train.py has the same)")
     what.add_argument("--randomize-target", action="store_true",
                       help="the scripted pusher: a new target per episode (TaskConfig.target_*_range_m) instead of "
                            "the fixed one; a checkpoint's own task decides its targets")
@@ -177,6 +181,10 @@ def _policy_specs(args) -> list[str]:
     if args.yaw_range is not None:
         from pushjax.config import check_yaw_range  # noqa: PLC0415
         check_yaw_range(args.yaw_range, "--yaw-range")   # ConfigError: a one-line error
+    if args.pusher_start_anywhere is not None:
+        from pushjax.config import RandomizationConfig, check_pusher_start  # noqa: PLC0415
+        check_pusher_start(RandomizationConfig(pusher_start_anywhere_fraction=args.pusher_start_anywhere),
+                           "--pusher-start-anywhere")
     specs = list(args.compare) if args.compare else [args.checkpoint or args.policy]
     if args.randomize_target and "scripted" not in specs:
         raise UsageError("--randomize-target sets the scripted pusher's targets; a checkpoint's task decides "
@@ -271,7 +279,7 @@ def _env_config(obj: ObjectSpec, task, args):
     with the ranges ``args`` gives (``--mass-range``, ``--friction-range``, ``--yaw-range``)."""
     from pushjax.config import EnvConfig, RandomizationConfig
 
-    ranges = {k: tuple(v) for k, v in _ranges(args).items()}
+    ranges = {k: tuple(v) if isinstance(v, list) else v for k, v in _ranges(args).items()}
     rand = RandomizationConfig(randomize_physics=physics_randomized(obj, args), **ranges)
     if obj.xml is None:
         return EnvConfig(object_name=obj.name, task=task, randomization=rand)
@@ -450,17 +458,25 @@ def _fmt(v, spec: str) -> str:
 
 
 def _ranges(args) -> dict:
-    """The randomization ranges given on the command line (the others are Table 1's)."""
+    """The randomization settings given on the command line (the others are Table 1's; the
+    pusher-start fraction, a number, the paper's fixed start when not given)."""
     given = {"mass_range_kg": args.mass_range, "friction_range": args.friction_range,
              "object_yaw_range_rad": args.yaw_range}
-    return {k: [float(x) for x in v] for k, v in given.items() if v is not None}
+    out = {k: [float(x) for x in v] for k, v in given.items() if v is not None}
+    if args.pusher_start_anywhere is not None:
+        out["pusher_start_anywhere_fraction"] = float(args.pusher_start_anywhere)
+    return out
 
 
 def _ranges_note(args) -> str:
     """``, mass U(0.1, 0.8) kg, start yaw U(-3.14, 3.14) rad`` for the report's headings."""
     units = {"mass_range_kg": ("mass", " kg"), "friction_range": ("friction", ""),
              "object_yaw_range_rad": ("start yaw", " rad")}
-    parts = [f"{units[k][0]} U({lo:g}, {hi:g}){units[k][1]}" for k, (lo, hi) in _ranges(args).items()]
+    ranges = _ranges(args)
+    f = ranges.pop("pusher_start_anywhere_fraction", None)
+    parts = [f"{units[k][0]} U({lo:g}, {hi:g}){units[k][1]}" for k, (lo, hi) in ranges.items()]
+    if f is not None:
+        parts.append(f"pusher start anywhere in {f:.0%} of episodes")
     return "".join(f", {x}" for x in parts)
 
 

@@ -125,9 +125,11 @@ class MujocoRunner:
             # IK and start pose: the arm's kinematics, home posture and task settings.
             "_ik": _digest(kin, np.asarray(core.q_home), repr(core.task_cfg)),
             "_start_q": _digest(kin, np.asarray(core.q_home), repr(core.task_cfg)),
-            # Episode draw: randomization, task, nominal object mass and friction.
+            # Episode draw: randomization, task, nominal object mass and friction, and the footprint
+            # (the pusher-start draw keeps clear of it).
             "_episode": _digest(repr(cfg.randomization), repr(core.task_cfg),
-                                float(core.ids.nominal_mass), float(core.nominal_friction)),
+                                float(core.ids.nominal_mass), float(core.nominal_friction),
+                                np.asarray(core.ids.footprint_xy)),
         }
         for attr, key in shared.items():
             if not hasattr(env, attr):

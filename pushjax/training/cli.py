@@ -82,6 +82,10 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--object-yaw-range", type=float, nargs=2, metavar=("LO", "HI"),
                    help="initial object yaw of each training episode, rad (Table 1: -0.15 0.15; -3.1416 "
                         "3.1416: every orientation of a shape); evaluation keeps Table 1's")
+    p.add_argument("--pusher-start-anywhere", type=float, metavar="F",
+                   help="in this fraction of the episodes (0 to 1) the pusher starts anywhere in the workspace, "
+                        ">= 3 cm clear of the object, instead of the task's start (default 0, the paper's; "
+                        "RandomizationConfig); the per-epoch evaluation draws the same, eval.py keeps the task's")
     p.add_argument("--num-envs", type=positive_int, help="parallel environments (paper: 64)")
     p.add_argument("--total-steps", type=positive_int, help="environment steps in all (default 3,000,000)")
     p.add_argument("--epochs", type=positive_int, help="epochs; one evaluation after each (default 150)")
@@ -219,6 +223,8 @@ def build_config(args):
     rand = base.env.randomization
     if args.object_yaw_range is not None:
         rand = dataclasses.replace(rand, object_yaw_range_rad=tuple(args.object_yaw_range))
+    if args.pusher_start_anywhere is not None:
+        rand = dataclasses.replace(rand, pusher_start_anywhere_fraction=float(args.pusher_start_anywhere))
     env = dataclasses.replace(base.env, object_name=args.object, impl=args.impl, task=task, randomization=rand,
                               object_family=args.object_family,
                               family_count=pick(args.family_count, EnvConfig().family_count),
