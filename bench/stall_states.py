@@ -69,6 +69,8 @@ def main(argv=None) -> int:
     p.add_argument("--checkpoint", required=True)
     p.add_argument("--object-xml", required=True)
     p.add_argument("--randomize-physics", action="store_true", help="Table 1 mass and friction (eval.py's flag)")
+    p.add_argument("--pusher-start-anywhere", type=float, default=0.0, metavar="F",
+                   help="this fraction of the episodes starts the pusher anywhere (eval.py's flag)")
     p.add_argument("--episodes", type=int, default=200)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", required=True, help="PNG file")
@@ -83,18 +85,21 @@ def main(argv=None) -> int:
 
     from pushjax import task  # noqa: PLC0415
     from pushjax.cli_args import resolve_checkpoint  # noqa: PLC0415
-    from pushjax.config import EnvConfig, RandomizationConfig  # noqa: PLC0415
+    from pushjax.config import EnvConfig, RandomizationConfig, check_pusher_start  # noqa: PLC0415
     from pushjax.errors import PushjaxError  # noqa: PLC0415
     from pushjax.evaluation import runner as R  # noqa: PLC0415
     from pushjax.policy import load_policy  # noqa: PLC0415
 
     try:
+        check_pusher_start(RandomizationConfig(pusher_start_anywhere_fraction=args.pusher_start_anywhere),
+                           "--pusher-start-anywhere")
         pol = load_policy(resolve_checkpoint(args.checkpoint))
     except PushjaxError as exc:
         p.error(str(exc).splitlines()[0])
     name = pathlib.Path(args.object_xml).stem
     cfg = EnvConfig(object_name=name, object_xml=args.object_xml, task=pol.task,
-                    randomization=RandomizationConfig(randomize_physics=args.randomize_physics))
+                    randomization=RandomizationConfig(randomize_physics=args.randomize_physics,
+                                                      pusher_start_anywhere_fraction=args.pusher_start_anywhere))
     env = R.MujocoRunner().make_env(cfg)
     keys = R.mujoco_keys(args.seed, args.episodes)
     stalls = []
@@ -129,7 +134,7 @@ def main(argv=None) -> int:
     keep = ("episode", "d2", "d1", "touching", "action", "angle", "kind")
     out.with_suffix(".json").write_text(json.dumps(
         {"checkpoint": args.checkpoint, "object_xml": args.object_xml, "randomize_physics": args.randomize_physics,
-         "episodes": args.episodes, "seed": args.seed, "stalled": len(stalls), "kinds": kinds,
+         "pusher_start_anywhere": args.pusher_start_anywhere, "episodes": args.episodes, "seed": args.seed, "stalled": len(stalls), "kinds": kinds,
          "stalls": [{k: s[k] for k in keep} | {"pusher_xy": s["pusher"][-1].tolist()} for s in stalls]}, indent=1))
     if not stalls:
         return 0

@@ -69,8 +69,9 @@ def pusher_start(key: jax.Array, rand: RandomizationConfig, task: TaskConfig, ob
     """Where the pusher starts (2,), m, base frame: ``home_xy`` (the task's start +/- jitter) or,
     with probability ``rand.pusher_start_anywhere_fraction``, a uniform draw over the end-effector
     workspace (``task.ee_x_range_m`` x ``task.ee_y_range_m``) whose distance from ``object_xy``
-    is at least ``object_radius_m`` (the footprint's bounding circle about the CoM, m) plus
-    ``rand.pusher_start_clearance_m``: the start never touches the object. Rejection sampling
+    (the object's body origin) is at least ``object_radius_m`` (its bounding circle about that
+    origin, m; ``TaskModel.start_radius_m``) plus ``rand.pusher_start_clearance_m``, so the
+    pusher's centre starts that far outside the circle and never touches the object. Rejection sampling
     over PUSHER_START_TRIES candidates (the first clear one); none clear: ``home_xy``. Pure JAX
     (jit, vmap), the same draw for every backend."""
     k_use, k_x, k_y = jax.random.split(key, 3)

@@ -101,11 +101,21 @@ class TaskModel:
         if self.slots > 1:  # a family: which object this episode pushes (uniform)
             params = params._replace(slot=jax.random.randint(jax.random.fold_in(key, FAMILY_KEY), (), 0, self.slots))
         if self.cfg.randomization.pusher_start_anywhere_fraction > 0:  # off: the episodes are bit for bit as before
-            radius = jnp.max(jnp.linalg.norm(jnp.asarray(self.ids_for(params.slot).footprint_xy), axis=-1))
+            radius = jnp.asarray(self.start_radius_m, jnp.float32)[params.slot]
             params = params._replace(pusher_xy=randomization.pusher_start(
                 jax.random.fold_in(key, PUSHER_START_KEY), self.cfg.randomization, self.task_cfg,
                 params.object_xy, radius, params.pusher_xy))
         return params
+
+    @property
+    def start_radius_m(self) -> np.ndarray:
+        """(slots,) m: each object's bounding circle about its body origin (where
+        ``EpisodeParams.object_xy`` places it; the footprint is about the CoM, offset from the
+        origin by ``body_ipos``), which ``randomization.pusher_start`` keeps clear of."""
+        i, m = self.ids, self.scene.model
+        bodies = [i.object_body] if i.slot_bodies is None else list(i.slot_bodies)
+        prints = [i.footprint_xy] if i.slot_footprint_xy is None else list(i.slot_footprint_xy)
+        return np.array([np.linalg.norm(fp + m.body_ipos[b, :2], axis=-1).max() for b, fp in zip(bodies, prints)])
 
     def ids_for(self, slot):
         """The scene ids with the object fields of ``slot`` (a traced int in a family scene)."""
@@ -119,10 +129,13 @@ class TaskModel:
                                    footprint_xy=jnp.asarray(i.slot_footprint_xy, jnp.float32)[slot])
 
     def start_q(self, pusher_xy):
-        """Joint configuration with the pusher at ``pusher_xy`` (IK from the home posture)."""
+        """Joint configuration with the pusher at ``pusher_xy`` (IK from the home posture):
+        8 iterations for the home start (+/- jitter; kept as they were), 20 where the pusher
+        may start anywhere (8 miss the corner x 0.30, y -0.30 by up to 35 mm; 20 reach it to 0.1 mm)."""
         p = jnp.concatenate([pusher_xy, jnp.array([self.task_cfg.pusher_height_m])])
+        iterations = 20 if self.cfg.randomization.pusher_start_anywhere_fraction > 0 else 8
         return self.kin.solve(jnp.asarray(self.q_home), p, self.task_cfg.neutral_yaw_rad,
-                              jnp.asarray(self.q_home), iterations=8)
+                              jnp.asarray(self.q_home), iterations=iterations)
 
     def joint_targets(self, q_now, ee_target):
         """IK joint targets (7,) for an end-effector target ``(x, y, theta)``."""

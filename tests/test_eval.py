@@ -583,13 +583,25 @@ def test_a_step_limit_below_one_is_refused(capsys, n):
     assert "--max-steps" in err
 
 
-def test_pusher_start_anywhere_moves_the_evaluated_starts_and_is_reported(tmp_path, capsys):
+def test_pusher_start_anywhere_reaches_the_evaluation_environment():
+    import argparse
+
+    from pushjax.config import TaskConfig
+    from pushjax.evaluation.cli import ObjectSpec, _env_config, _ranges
+    args = argparse.Namespace(mass_range=None, friction_range=None, randomize_physics=False, yaw_range=None,
+                              pusher_start_anywhere=0.25)
+    cfg = _env_config(ObjectSpec("block"), TaskConfig(), args)
+    assert cfg.randomization.pusher_start_anywhere_fraction == 0.25
+    assert _ranges(argparse.Namespace(**{**vars(args), "pusher_start_anywhere": 0.0})) == {}  # 0: the task's start
+
+
+def test_pusher_start_anywhere_is_reported(tmp_path, capsys):
     js = tmp_path / "any.json"
     assert main(["--policy", "scripted", "--objects", "square", "--episodes", "2", "--no-figures",
-                 "--json", str(js), "--quiet", "--pusher-start-anywhere", "1"]) == 0
-    assert "pusher start anywhere in 100% of episodes" in capsys.readouterr().out
+                 "--json", str(js), "--quiet", "--pusher-start-anywhere", "0.125"]) == 0
+    assert "pusher start anywhere in 12.5% of episodes" in capsys.readouterr().out
     rep = json.loads(js.read_text())
-    assert rep["ranges"] == {"pusher_start_anywhere_fraction": 1.0}
+    assert rep["ranges"] == {"pusher_start_anywhere_fraction": 0.125}
 
 
 @pytest.mark.parametrize("bad", ["-0.1", "1.5", "nan"])

@@ -2,6 +2,7 @@
 the draw keeps clear of the object, stays in the workspace, leaves every other episode value
 alone, and a start from it is a real, contact-free arm pose on C MuJoCo and on a family scene."""
 import dataclasses
+import pathlib
 
 import jax
 import jax.numpy as jnp
@@ -12,6 +13,7 @@ from pushjax import randomization
 from pushjax.config import ConfigError, EnvConfig, RandomizationConfig, TaskConfig, TrainConfig
 from pushjax.task_model import TaskModel
 
+REPO = pathlib.Path(__file__).resolve().parent.parent
 TASK = TaskConfig()
 HOME = jnp.asarray(TASK.pusher_start_xy_m, jnp.float32)
 OBJ = jnp.array([0.5, 0.15])
@@ -42,17 +44,46 @@ def test_an_object_that_covers_the_workspace_leaves_the_home_start():
     assert np.all(_draws(1.0, radius=2.0, n=50) == np.asarray(HOME))
 
 
-def test_only_the_pusher_start_changes_and_off_means_the_same_episodes():
+def test_off_draws_the_episodes_as_before_and_on_changes_only_the_pusher_start():
     base = TaskModel(EnvConfig(object_name="triangle"))
     keys = jax.random.split(jax.random.PRNGKey(3), 64)
+    before = jax.vmap(lambda k: randomization.draw_episode(k, base.cfg.randomization, base.task_cfg,
+                                                           base.ids.nominal_mass, base.nominal_friction))(keys)
     p0 = jax.vmap(base.episode)(keys)
-    off = TaskModel(dataclasses.replace(base.cfg, randomization=RandomizationConfig(pusher_start_anywhere_fraction=0.0)))
-    assert all(np.array_equal(a, b) for a, b in zip(p0, jax.vmap(off.episode)(keys)))
+    assert all(np.array_equal(a, b) for a, b in zip(before, p0))
     on = TaskModel(dataclasses.replace(base.cfg, randomization=RandomizationConfig(pusher_start_anywhere_fraction=1.0)))
     p1 = jax.vmap(on.episode)(keys)
     for name in p0._fields:
         same = np.array_equal(getattr(p0, name), getattr(p1, name))
         assert same == (name != "pusher_xy"), name
+
+
+EVAL_BOX = str(REPO / "mjcf/objects/eval_set/eval00_box.xml")  # its CoM 1.7 cm off the body origin
+
+
+def test_every_start_keeps_clear_of_the_objects_real_corners():
+    """The object's geoms placed by MuJoCo's kinematics: the pusher's centre starts at least the
+    clearance from every corner (the footprint is about the CoM, the pose about the body origin)."""
+    import mujoco
+
+    from pushjax import footprint
+    core = TaskModel(EnvConfig(object_name="eval00_box", object_xml=EVAL_BOX,
+                               randomization=RandomizationConfig(pusher_start_anywhere_fraction=1.0)))
+    m, ids = core.scene.model, core.ids
+    d = mujoco.MjData(m)
+    geoms = footprint.colliding_geoms(m, ids.object_body)
+    local = {g: footprint.geom_points(m, g) for g in geoms}
+    p = jax.tree.map(np.asarray, jax.vmap(core.episode)(jax.random.split(jax.random.PRNGKey(5), 3000)))
+    a = ids.object_qpos_adr
+    gaps = []
+    for xy, yaw, start in zip(p.object_xy, p.object_yaw, p.pusher_xy):
+        d.qpos[a:a + 7] = [*xy, 0.05, np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)]
+        mujoco.mj_kinematics(m, d)
+        corners = np.concatenate([d.geom_xpos[g] + local[g] @ d.geom_xmat[g].reshape(3, 3).T for g in geoms])
+        gaps.append(np.linalg.norm(corners[:, :2] - start, axis=1).min())
+    clearance = RandomizationConfig().pusher_start_clearance_m
+    assert min(gaps) >= clearance - 1e-5
+    assert min(gaps) < clearance + 0.01  # the draws do come close: the bound is tested, not avoided
 
 
 def test_a_start_from_anywhere_is_a_contact_free_arm_pose_on_c_mujoco():
@@ -62,17 +93,23 @@ def test_a_start_from_anywhere_is_a_contact_free_arm_pose_on_c_mujoco():
     for i in range(6):
         env.reset(jax.random.PRNGKey(i))
         v = env.view()
-        drawn = np.asarray(env.params.pusher_xy)
-        assert np.linalg.norm(drawn - np.asarray(TASK.pusher_start_xy_m)) > 0.03   # it moved
-        assert np.linalg.norm(np.asarray(v.pusher_xy) - drawn) < 0.005            # the arm is there (IK)
-        assert float(v.contact.normal_force) == 0.0                                  # no contact
+        assert np.linalg.norm(np.asarray(v.pusher_xy) - np.asarray(env.params.pusher_xy)) < 0.002  # the arm is there
+        assert float(v.contact.normal_force) == 0.0                                              # no contact
+
+
+def test_the_start_ik_reaches_every_corner_of_the_workspace():
+    core = TaskModel(EnvConfig(randomization=RandomizationConfig(pusher_start_anywhere_fraction=1.0)))
+    t = core.task_cfg
+    corners = jnp.array([[x, y] for x in t.ee_x_range_m for y in t.ee_y_range_m], jnp.float32)
+    reached = jax.vmap(lambda q: core.kin.fk(q)[0][:2])(jax.vmap(core.start_q)(corners))
+    assert np.abs(np.asarray(reached) - np.asarray(corners)).max() < 0.01
 
 
 def test_a_family_start_keeps_clear_of_the_episodes_own_shape(tmp_path, monkeypatch):
     monkeypatch.setenv("PUSHJAX_SHAPES_DIR", str(tmp_path))
     core = TaskModel(EnvConfig(object_family="train", family_count=3, impl="warp",
                                randomization=RandomizationConfig(pusher_start_anywhere_fraction=1.0)))
-    radii = np.linalg.norm(np.asarray(core.ids.slot_footprint_xy), axis=-1).max(axis=1)
+    radii = core.start_radius_m
     assert radii.max() - radii.min() > 0.005  # the shapes differ, so the per-slot radius matters
     p = jax.vmap(core.episode)(jax.random.split(jax.random.PRNGKey(1), 3000))
     clearance = RandomizationConfig().pusher_start_clearance_m

@@ -81,7 +81,8 @@ def build_parser() -> argparse.ArgumentParser:
                            "every orientation; an evaluation axis for policies trained with --object-yaw-range)")
     what.add_argument("--pusher-start-anywhere", type=float, metavar="F",
                       help="in this fraction of the episodes (0 to 1) the pusher starts anywhere in the "
-                           "workspace, >= 3 cm clear of the object, instead of the task's start (an evaluation "
+                           "workspace, its centre >= 3 cm outside the object's bounding circle, instead of the "
+                           "task's start (an evaluation "
                            "axis: recovery from where a pusher ends up after sliding off; train.py has the same)")
     what.add_argument("--randomize-target", action="store_true",
                       help="the scripted pusher: a new target per episode (TaskConfig.target_*_range_m) instead of "
@@ -463,7 +464,7 @@ def _ranges(args) -> dict:
     given = {"mass_range_kg": args.mass_range, "friction_range": args.friction_range,
              "object_yaw_range_rad": args.yaw_range}
     out = {k: [float(x) for x in v] for k, v in given.items() if v is not None}
-    if args.pusher_start_anywhere is not None:
+    if args.pusher_start_anywhere:  # 0 is the task's start: the same episodes as without the option
         out["pusher_start_anywhere_fraction"] = float(args.pusher_start_anywhere)
     return out
 
@@ -476,7 +477,7 @@ def _ranges_note(args) -> str:
     f = ranges.pop("pusher_start_anywhere_fraction", None)
     parts = [f"{units[k][0]} U({lo:g}, {hi:g}){units[k][1]}" for k, (lo, hi) in ranges.items()]
     if f is not None:
-        parts.append(f"pusher start anywhere in {f:.0%} of episodes")
+        parts.append(f"pusher start anywhere in {100 * f:g}% of episodes")
     return "".join(f", {x}" for x in parts)
 
 

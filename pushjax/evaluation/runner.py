@@ -124,12 +124,14 @@ class MujocoRunner:
         shared = {
             # IK and start pose: the arm's kinematics, home posture and task settings.
             "_ik": _digest(kin, np.asarray(core.q_home), repr(core.task_cfg)),
-            "_start_q": _digest(kin, np.asarray(core.q_home), repr(core.task_cfg)),
-            # Episode draw: randomization, task, nominal object mass and friction, and the footprint
-            # (the pusher-start draw keeps clear of it).
+            "_start_q": _digest(kin, np.asarray(core.q_home), repr(core.task_cfg),
+                                cfg.randomization.pusher_start_anywhere_fraction > 0),  # its IK iterations
+            # Episode draw: randomization, task, nominal object mass and friction, and (pusher
+            # starts anywhere only: otherwise objects of one mass and friction share a program)
+            # the object's bounding circle, which the start keeps clear of.
             "_episode": _digest(repr(cfg.randomization), repr(core.task_cfg),
                                 float(core.ids.nominal_mass), float(core.nominal_friction),
-                                np.asarray(core.ids.footprint_xy)),
+                                core.start_radius_m if cfg.randomization.pusher_start_anywhere_fraction > 0 else ()),
         }
         for attr, key in shared.items():
             if not hasattr(env, attr):

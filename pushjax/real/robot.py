@@ -120,7 +120,7 @@ class SimFranka:
         self.stopped = False
 
     def reset_episode(self, key) -> randomization.EpisodeParams:
-        """Draw an episode as the simulation does (``randomization.draw_episode``) and reset to it."""
+        """Draw an episode as the simulation does (``TaskModel.episode``) and reset to it."""
         import jax
         p = jax.tree.map(np.asarray, self.core.episode(key))
         q = np.asarray(self.core.start_q(p.pusher_xy))  # one compiled IK program (PandaKinematics.solve)

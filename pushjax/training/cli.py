@@ -84,7 +84,8 @@ def parser() -> argparse.ArgumentParser:
                         "3.1416: every orientation of a shape); evaluation keeps Table 1's")
     p.add_argument("--pusher-start-anywhere", type=float, metavar="F",
                    help="in this fraction of the episodes (0 to 1) the pusher starts anywhere in the workspace, "
-                        ">= 3 cm clear of the object, instead of the task's start (default 0, the paper's; "
+                        "its centre >= 3 cm outside the object's bounding circle, instead of the task's start "
+                        "(default 0, the paper's; "
                         "RandomizationConfig); the per-epoch evaluation draws the same, eval.py keeps the task's")
     p.add_argument("--num-envs", type=positive_int, help="parallel environments (paper: 64)")
     p.add_argument("--total-steps", type=positive_int, help="environment steps in all (default 3,000,000)")
