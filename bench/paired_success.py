@@ -112,6 +112,11 @@ def _count(v) -> str:
     return "-" if v is None else str(v)
 
 
+def _p(v: float) -> str:
+    """A p-value to three decimals; below 0.001 as ``<0.001`` (not a misleading 0.000)."""
+    return "<0.001" if v < 0.001 else f"{v:.3f}"
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("base", help="the reference report (eval.py --json)")
@@ -133,10 +138,10 @@ def main(argv=None) -> int:
             for r in rows:
                 stalls = f"{_count(r['base_stalled'])}/{_count(r['new_stalled'])}"
                 print(f"  {r['object']:18s} {r['base']:6.3f} {r['new']:6.3f} {stalls:>9s}"
-                      f" {r['only_new']:9d} {r['only_base']:10d} {r['p']:6.3f}")
+                      f" {r['only_new']:9d} {r['only_base']:10d} {_p(r['p']):>6s}")
             a, b = sum(r["only_new"] for r in rows), sum(r["only_base"] for r in rows)
             nr, br = [r["new"] for r in rows], [r["base"] for r in rows]
-            print(f"  all {len(rows)} objects: new only {a}, base only {b}, p {mcnemar_exact(a, b):.3f}; "
+            print(f"  all {len(rows)} objects: new only {a}, base only {b}, p {_p(mcnemar_exact(a, b))}; "
                   f"mean / lowest: base {sum(br) / len(br):.3f} / {min(br):.3f}, new {sum(nr) / len(nr):.3f} / {min(nr):.3f}")
     except ReportError as exc:
         p.error(str(exc))

@@ -47,6 +47,7 @@ def test_a_report_paired_with_itself_has_no_discordant_episode(real):
     lambda r: r["task"].update(target_y_range_m=[-0.2, -0.1]),
     lambda r: r["task"].update(max_steps=200),
     lambda r: r.update(backend="mjx"),
+    lambda r: r.update(ranges={"pusher_start_anywhere_fraction": 1.0}),
 ])
 def test_reports_of_different_episodes_are_refused(real, change):
     other = copy.deepcopy(real)
@@ -105,3 +106,8 @@ def test_a_missing_file_gives_a_one_line_error(tmp_path, capsys):
     with pytest.raises(SystemExit):
         paired.main([str(tmp_path / "none.json"), str(tmp_path / "none.json")])
     assert "cannot read" in capsys.readouterr().err
+
+
+def test_a_p_value_below_a_thousandth_is_not_printed_as_zero():
+    assert paired._p(paired.mcnemar_exact(139, 40)) == "<0.001"
+    assert paired._p(0.0205) == "0.021"
