@@ -64,59 +64,85 @@ EVAL_BOX = str(REPO / "mjcf/objects/eval_set/eval00_box.xml")  # its CoM 1.7 cm 
 def test_every_start_keeps_clear_of_the_objects_real_corners():
     """The object's geoms placed by MuJoCo's kinematics: the pusher's centre starts at least the
     clearance from every corner (the footprint is about the CoM, the pose about the body origin)."""
-    import mujoco
-
-    from pushjax import footprint
     core = TaskModel(EnvConfig(object_name="eval00_box", object_xml=EVAL_BOX,
                                randomization=RandomizationConfig(pusher_start_anywhere_fraction=1.0)))
-    m, ids = core.scene.model, core.ids
-    d = mujoco.MjData(m)
-    geoms = footprint.colliding_geoms(m, ids.object_body)
-    local = {g: footprint.geom_points(m, g) for g in geoms}
     p = jax.tree.map(np.asarray, jax.vmap(core.episode)(jax.random.split(jax.random.PRNGKey(5), 3000)))
-    a = ids.object_qpos_adr
-    gaps = []
-    for xy, yaw, start in zip(p.object_xy, p.object_yaw, p.pusher_xy):
-        d.qpos[a:a + 7] = [*xy, 0.05, np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)]
-        mujoco.mj_kinematics(m, d)
-        corners = np.concatenate([d.geom_xpos[g] + local[g] @ d.geom_xmat[g].reshape(3, 3).T for g in geoms])
-        gaps.append(np.linalg.norm(corners[:, :2] - start, axis=1).min())
+    gaps = _corner_gaps(core.scene.model, core.ids.object_body, core.ids.object_qpos_adr, p)
     clearance = RandomizationConfig().pusher_start_clearance_m
-    assert min(gaps) >= clearance - 1e-5
-    assert min(gaps) < clearance + 0.01  # the draws do come close: the bound is tested, not avoided
+    assert gaps.min() >= clearance - 1e-5
+    assert gaps.min() < clearance + 0.005  # the draws do come close: the bound is tested, not avoided
 
 
 def test_a_start_from_anywhere_is_a_contact_free_arm_pose_on_c_mujoco():
     from pushjax.mujoco_env import MujocoPushEnv
     env = MujocoPushEnv(EnvConfig(object_name="block",
                                   randomization=RandomizationConfig(pusher_start_anywhere_fraction=1.0)))
+    moved = 0
     for i in range(6):
         env.reset(jax.random.PRNGKey(i))
         v = env.view()
         assert np.linalg.norm(np.asarray(v.pusher_xy) - np.asarray(env.params.pusher_xy)) < 0.002  # the arm is there
         assert float(v.contact.normal_force) == 0.0                                              # no contact
+        moved += np.linalg.norm(np.asarray(v.pusher_xy) - np.asarray(TASK.pusher_start_xy_m)) > 0.05
+    assert moved >= 3
 
 
-def test_the_start_ik_reaches_every_corner_of_the_workspace():
+def test_the_start_ik_reaches_the_corners_of_the_workspace():
+    """(0.30, -0.30) needs more than 8 iterations from home; (0.70, 0.40) lies just past the arm's
+    reach (6.7 mm short even with 100 iterations; inside the clearance's 12.5 mm spare margin)."""
     core = TaskModel(EnvConfig(randomization=RandomizationConfig(pusher_start_anywhere_fraction=1.0)))
     t = core.task_cfg
     corners = jnp.array([[x, y] for x in t.ee_x_range_m for y in t.ee_y_range_m], jnp.float32)
     reached = jax.vmap(lambda q: core.kin.fk(q)[0][:2])(jax.vmap(core.start_q)(corners))
-    assert np.abs(np.asarray(reached) - np.asarray(corners)).max() < 0.01
+    miss = np.linalg.norm(np.asarray(reached) - np.asarray(corners), axis=1)
+    far = np.isclose(np.asarray(corners), [t.ee_x_range_m[1], t.ee_y_range_m[1]]).all(axis=1)
+    assert miss[~far].max() < 0.001 and miss[far].max() < 0.008
+
+
+def test_evaluation_objects_share_the_compiled_draw_only_from_the_home_start():
+    from pushjax.evaluation.runner import MujocoRunner
+    objs = [str(REPO / f"mjcf/objects/eval_set/{n}.xml") for n in ("eval00_box", "eval03_L")]  # same mass, friction
+    for fraction, shared in ((0.0, True), (1.0, False)):
+        runner = MujocoRunner()
+        rand = RandomizationConfig(pusher_start_anywhere_fraction=fraction)
+        a, b = (runner.make_env(EnvConfig(object_name=pathlib.Path(o).stem, object_xml=o, randomization=rand))
+                for o in objs)
+        assert (a._episode is b._episode) == shared, fraction
+
+
+def _corner_gaps(model, body, qpos_adr, params):
+    """Per episode: the distance, m, from the pusher's start to the nearest corner of ``body``'s
+    geoms (per episode: an int or an array of bodies / qpos addresses), placed by MuJoCo."""
+    import mujoco
+
+    from pushjax import footprint
+    d = mujoco.MjData(model)
+    n = len(params.pusher_xy)
+    bodies, adrs = np.broadcast_to(body, n), np.broadcast_to(qpos_adr, n)
+    gaps = []
+    for b, a, xy, yaw, start in zip(bodies, adrs, params.object_xy, params.object_yaw, params.pusher_xy):
+        d.qpos[a:a + 7] = [*xy, 0.05, np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)]
+        mujoco.mj_kinematics(model, d)
+        corners = np.concatenate([d.geom_xpos[g] + footprint.geom_points(model, g) @ d.geom_xmat[g].reshape(3, 3).T
+                                  for g in footprint.colliding_geoms(model, int(b))])
+        gaps.append(np.linalg.norm(corners[:, :2] - start, axis=1).min())
+    return np.array(gaps)
 
 
 def test_a_family_start_keeps_clear_of_the_episodes_own_shape(tmp_path, monkeypatch):
+    """train-broad's first three shapes: one whose corners reach farther from the body origin
+    than from the CoM (a radius about the CoM would be too small for it), and radii that differ
+    by > 5 mm (the largest shape's circle would be too large for the others)."""
     monkeypatch.setenv("PUSHJAX_SHAPES_DIR", str(tmp_path))
-    core = TaskModel(EnvConfig(object_family="train", family_count=3, impl="warp",
+    core = TaskModel(EnvConfig(object_family="train-broad", family_count=3, impl="warp",
                                randomization=RandomizationConfig(pusher_start_anywhere_fraction=1.0)))
-    radii = core.start_radius_m
-    assert radii.max() - radii.min() > 0.005  # the shapes differ, so the per-slot radius matters
-    p = jax.vmap(core.episode)(jax.random.split(jax.random.PRNGKey(1), 3000))
+    ids = core.ids
+    p = jax.tree.map(np.asarray, jax.vmap(core.episode)(jax.random.split(jax.random.PRNGKey(1), 3000)))
+    gaps = _corner_gaps(core.scene.model, ids.slot_bodies[p.slot], ids.slot_qpos_adr[p.slot], p)
     clearance = RandomizationConfig().pusher_start_clearance_m
-    dist = np.linalg.norm(np.asarray(p.pusher_xy) - np.asarray(p.object_xy), axis=1)
-    assert (dist - radii[np.asarray(p.slot)]).min() >= clearance - 1e-6
-    # the largest shape's circle does not stand in for every shape: some starts come closer
-    assert (dist < radii.max() + clearance).any()
+    assert gaps.min() >= clearance - 1e-5
+    for k in range(core.slots):  # every shape's draws come close to its own circle: none kept farther off
+        assert gaps[p.slot == k].min() < clearance + 0.005, k
 
 
 @pytest.mark.parametrize("fraction", [-0.1, 1.5, float("nan")])
