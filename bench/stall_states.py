@@ -134,7 +134,8 @@ def main(argv=None) -> int:
     keep = ("episode", "d2", "d1", "touching", "action", "angle", "kind")
     out.with_suffix(".json").write_text(json.dumps(
         {"checkpoint": args.checkpoint, "object_xml": args.object_xml, "randomize_physics": args.randomize_physics,
-         "pusher_start_anywhere": args.pusher_start_anywhere, "episodes": args.episodes, "seed": args.seed, "stalled": len(stalls), "kinds": kinds,
+         "pusher_start_anywhere": args.pusher_start_anywhere, "episodes": args.episodes, "seed": args.seed,
+         "stalled": len(stalls), "kinds": kinds,
          "stalls": [{k: s[k] for k in keep} | {"pusher_xy": s["pusher"][-1].tolist()} for s in stalls]}, indent=1))
     if not stalls:
         return 0

@@ -56,8 +56,8 @@ class RandomizationConfig:
     # Not in the paper (its pusher always starts at the same place): in this fraction of the
     # episodes the pusher starts anywhere in the end-effector workspace (TaskConfig.ee_*_range_m,
     # uniform), its centre at least ``pusher_start_clearance_m`` outside the object's bounding
-    # circle (about the body origin; TaskModel.start_radius_m), instead
-    # of TaskConfig.pusher_start_xy_m +/- jitter. It shows the learner states the fixed start never
+    # circle (about the body origin; TaskModel.start_radius_m), instead of
+    # TaskConfig.pusher_start_xy_m +/- jitter. It shows the learner states the fixed start never
     # does: the pusher past the object, beside it, at the workspace edge (where eval09_T's stalled
     # pushers sit; NOTES.md). 0: the paper's start (default; evaluation keeps it unless
     # eval.py --pusher-start-anywhere F). pushjax.randomization.pusher_start draws it.

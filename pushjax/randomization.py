@@ -71,9 +71,9 @@ def pusher_start(key: jax.Array, rand: RandomizationConfig, task: TaskConfig, ob
     workspace (``task.ee_x_range_m`` x ``task.ee_y_range_m``) whose distance from ``object_xy``
     (the object's body origin) is at least ``object_radius_m`` (its bounding circle about that
     origin, m; ``TaskModel.start_radius_m``) plus ``rand.pusher_start_clearance_m``, so the
-    pusher's centre starts that far outside the circle and never touches the object. Rejection sampling
-    over PUSHER_START_TRIES candidates (the first clear one); none clear: ``home_xy``. Pure JAX
-    (jit, vmap), the same draw for every backend."""
+    pusher's centre starts that far outside the circle and never touches the object. Rejection
+    sampling over PUSHER_START_TRIES candidates (the first clear one); none clear: ``home_xy``.
+    Pure JAX (jit, vmap), the same draw for every backend."""
     k_use, k_x, k_y = jax.random.split(key, 3)
     n = PUSHER_START_TRIES
     xs = jax.random.uniform(k_x, (n,), minval=task.ee_x_range_m[0], maxval=task.ee_x_range_m[1])

@@ -82,8 +82,8 @@ def build_parser() -> argparse.ArgumentParser:
     what.add_argument("--pusher-start-anywhere", type=float, metavar="F",
                       help="in this fraction of the episodes (0 to 1) the pusher starts anywhere in the "
                            "workspace, its centre >= 3 cm outside the object's bounding circle, instead of the "
-                           "task's start (an evaluation "
-                           "axis: recovery from where a pusher ends up after sliding off; train.py has the same)")
+                           "task's start (an evaluation axis: recovery from where a pusher ends up after sliding "
+                           "off; train.py has the same)")
     what.add_argument("--randomize-target", action="store_true",
                       help="the scripted pusher: a new target per episode (TaskConfig.target_*_range_m) instead of "
                            "the fixed one; a checkpoint's own task decides its targets")
