@@ -91,8 +91,7 @@ def main(argv=None) -> int:
     from pushjax.policy import load_policy  # noqa: PLC0415
 
     try:
-        check_pusher_start(RandomizationConfig(pusher_start_anywhere_fraction=args.pusher_start_anywhere),
-                           "--pusher-start-anywhere")
+        check_pusher_start(args.pusher_start_anywhere, "--pusher-start-anywhere")
         pol = load_policy(resolve_checkpoint(args.checkpoint))
     except PushjaxError as exc:
         p.error(str(exc).splitlines()[0])

@@ -277,15 +277,12 @@ def check_yaw_range(yaw_range, option: str) -> None:
                           f"every orientation), got {lo} {hi}")
 
 
-def check_pusher_start(rand: "RandomizationConfig", option: str) -> None:
-    """Raise ConfigError (one line naming ``option``) unless the pusher-start fraction is in
-    [0, 1] and the clearance a finite distance >= 0 (train.py and eval.py --pusher-start-anywhere)."""
-    f, c = rand.pusher_start_anywhere_fraction, rand.pusher_start_clearance_m
-    if not (math.isfinite(f) and 0.0 <= f <= 1.0):
+def check_pusher_start(fraction: float, option: str) -> None:
+    """Raise ConfigError (one line naming ``option``) unless the fraction of episodes whose
+    pusher starts anywhere is in [0, 1] (train.py and eval.py --pusher-start-anywhere)."""
+    if not (math.isfinite(fraction) and 0.0 <= fraction <= 1.0):
         raise ConfigError(f"{option} takes the fraction of episodes (0 to 1) whose pusher starts anywhere "
-                          f"in the workspace, got {f}")
-    if not (math.isfinite(c) and c >= 0.0):
-        raise ConfigError(f"pusher_start_clearance_m must be a finite distance >= 0 m, got {c}")
+                          f"in the workspace, got {fraction}")
 
 
 @dataclass(frozen=True)
@@ -328,7 +325,11 @@ class TrainConfig:
             if self.env.family_seed < 0:
                 raise ConfigError(f"--family-seed must be >= 0, got {self.env.family_seed}")
         check_yaw_range(self.env.randomization.object_yaw_range_rad, "--object-yaw-range")
-        check_pusher_start(self.env.randomization, "--pusher-start-anywhere")
+        rand = self.env.randomization
+        check_pusher_start(rand.pusher_start_anywhere_fraction, "--pusher-start-anywhere")
+        if not (math.isfinite(rand.pusher_start_clearance_m) and rand.pusher_start_clearance_m >= 0.0):
+            raise ConfigError(f"pusher_start_clearance_m must be a finite distance >= 0 m, got "
+                              f"{rand.pusher_start_clearance_m}")
         if self.num_envs < 1:
             raise ConfigError(f"--num-envs must be >= 1, got {self.num_envs}")
         if self.epochs < 1:

@@ -183,9 +183,8 @@ def _policy_specs(args) -> list[str]:
         from pushjax.config import check_yaw_range  # noqa: PLC0415
         check_yaw_range(args.yaw_range, "--yaw-range")   # ConfigError: a one-line error
     if args.pusher_start_anywhere is not None:
-        from pushjax.config import RandomizationConfig, check_pusher_start  # noqa: PLC0415
-        check_pusher_start(RandomizationConfig(pusher_start_anywhere_fraction=args.pusher_start_anywhere),
-                           "--pusher-start-anywhere")
+        from pushjax.config import check_pusher_start  # noqa: PLC0415
+        check_pusher_start(args.pusher_start_anywhere, "--pusher-start-anywhere")
     specs = list(args.compare) if args.compare else [args.checkpoint or args.policy]
     if args.randomize_target and "scripted" not in specs:
         raise UsageError("--randomize-target sets the scripted pusher's targets; a checkpoint's task decides "
