@@ -277,6 +277,35 @@ def check_yaw_range(yaw_range, option: str) -> None:
                           f"every orientation), got {lo} {hi}")
 
 
+@dataclass(frozen=True)
+class StallExplorationConfig:
+    """Sampled actions once a deterministic policy has stalled (not in the paper; evaluation and
+    deployment only, ``pushjax.stall_exploration``).
+
+    A trained actor runs at the mode of its tanh-Gaussian. Where that mode is a fixed point (the
+    pusher at rest beside the object, or pushing into the workspace clip, the object short of
+    the target) the episode times out. With this on, once the object has moved less than
+    ``move_m`` over the last ``steps`` control steps while it is farther than the success radius
+    from the target, the action is drawn from the policy's own distribution instead of its mode,
+    until the object moves again. The defaults were chosen before any measurement (0.25 s at
+    20 Hz; 2 mm, 40 % of the stall detector's 5 mm) and checked on the validation set
+    (BENCHMARKS.md).
+    """
+
+    steps: int = 5          # control steps the object must have been still (5 = 0.25 s at 20 Hz)
+    move_m: float = 0.002   # m: "still" is less than this from where it is now, over those steps
+    temperature: float = 1.0  # scale of the policy's own pre-tanh standard deviation (1: as trained)
+
+    def validate(self) -> "StallExplorationConfig":
+        if not (isinstance(self.steps, int) and self.steps >= 1):
+            raise ConfigError(f"stall exploration needs steps >= 1 control step, got {self.steps}")
+        if not (math.isfinite(self.move_m) and self.move_m > 0):
+            raise ConfigError(f"stall exploration needs move_m > 0 m, got {self.move_m}")
+        if not (math.isfinite(self.temperature) and self.temperature > 0):
+            raise ConfigError(f"stall exploration needs temperature > 0, got {self.temperature}")
+        return self
+
+
 def check_pusher_start(fraction: float, option: str) -> None:
     """Raise ConfigError (one line naming ``option``) unless the fraction of episodes whose
     pusher starts anywhere is in [0, 1] (train.py and eval.py --pusher-start-anywhere)."""

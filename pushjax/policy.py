@@ -2,7 +2,8 @@
 ``policy.act(obs, target_xy) -> action`` with numpy in, numpy out; ``act_batch`` in JAX.
 
 * ``NeuralPolicy``: a trained SAC actor from a checkpoint (deterministic: the mode of
-  the tanh-Gaussian), jitted once.
+  the tanh-Gaussian), jitted once; ``sample`` draws from the distribution instead
+  (``pushjax.stall_exploration``).
 * ``ScriptedPolicy``: the reference pusher of ``pushjax.scripted``.
 """
 from __future__ import annotations
@@ -55,10 +56,17 @@ class NeuralPolicy:
         except ckpt.CheckpointError as exc:
             raise ckpt.CheckpointError(f"checkpoint {checkpoint.path}: {exc}") from None
         params = jax.tree.map(jnp.asarray, (norm, pol))
+        dist = nets.parametric_action_distribution
+
+        def sample_one(o, key, temperature):  # tanh(loc + temperature * std * normal)
+            d = dist.create_dist(nets.policy_network.apply(*params, o[None])[0])
+            return jnp.tanh(d.loc + temperature * d.scale * jax.random.normal(key, d.loc.shape))
+
         try:
             fn = make_policy(params, deterministic=True)
             self._batch = jax.jit(lambda o: fn(o, jax.random.PRNGKey(0))[0])
             self._one = jax.jit(lambda o: fn(o[None], jax.random.PRNGKey(0))[0][0])
+            self._sample = jax.jit(sample_one)
             self._one(jnp.zeros(checkpoint.observation_size))
         except Exception as exc:  # parameter shapes that do not fit the networks
             raise ckpt.CheckpointError(
@@ -87,6 +95,10 @@ class NeuralPolicy:
 
     def act_batch(self, obs, target_xy=None):
         return self._batch(obs)
+
+    def sample(self, obs, key, temperature: float = 1.0):
+        """An action drawn from the tanh-Gaussian (its pre-tanh std times ``temperature``) with ``key``."""
+        return np.asarray(self._sample(jnp.asarray(obs, jnp.float32), key, jnp.float32(temperature)))
 
 
 def load_policy(path_or_name: str | os.PathLike, task: TaskConfig | None = None):

@@ -62,6 +62,10 @@ def build_parser() -> argparse.ArgumentParser:
     who.add_argument("--compare", nargs="+", metavar="CKPT",
                      help="several checkpoint or run directories and/or 'scripted', side by side "
                           "(paper Table 2 layout)")
+    who.add_argument("--explore-when-stalled", action="store_true",
+                     help="learned policies: sample the policy's own distribution instead of its mode while the "
+                          "object has been still for 5 control steps (< 2 mm) short of the target "
+                          "(StallExplorationConfig; C MuJoCo only; the scripted pusher is unchanged)")
     what = p.add_argument_group("objects and episodes")
     what.add_argument("--objects", nargs="+", metavar="NAME",
                       help=f"built-in objects to evaluate (default: all of {', '.join(BUILTIN_OBJECTS)}; "
@@ -259,6 +263,21 @@ def with_step_limit(methods: list[Method], max_steps: int | None) -> list[Method
             for m in methods]
 
 
+def with_stall_exploration(methods: list[Method]) -> list[Method]:
+    """``methods`` with every learned policy wrapped in ``StallExploringPolicy`` (default
+    ``StallExplorationConfig``) and named ``NAME+explore``; the scripted pusher unchanged."""
+    from pushjax.config import StallExplorationConfig
+    from pushjax.stall_exploration import StallExploringPolicy
+
+    out = []
+    for m in methods:
+        if m.spec != "scripted":
+            m = dataclasses.replace(m, name=f"{m.name}+explore",
+                                    policy=StallExploringPolicy(m.policy, StallExplorationConfig(), m.task))
+        out.append(m)
+    return out
+
+
 def physics_randomized(obj: ObjectSpec, args) -> bool:
     """Whether ``obj``'s mass and friction are drawn per episode: a built-in object, or a mass /
     friction range or ``--randomize-physics`` given; otherwise an object file keeps its own."""
@@ -312,7 +331,11 @@ def run(args) -> int:
 
     enable_compile_cache()
     objects = _object_specs(args)
+    if args.explore_when_stalled and args.backend == "mjx":
+        raise UsageError("--explore-when-stalled keeps per-episode state and runs on --backend mujoco only")
     methods = with_step_limit(_load_methods(specs, args.randomize_target), args.max_steps)
+    if args.explore_when_stalled:
+        methods = with_stall_exploration(methods)
     if args.backend == "mjx":
         from pushjax.mjx_env import resolve_impl
         try:
@@ -489,7 +512,15 @@ def _settings(args) -> dict:
         "ranges": _ranges(args),   # randomization ranges given on the command line; the rest: Table 1
         "randomize_physics": bool(args.randomize_physics),
         "max_steps_override": args.max_steps,  # --max-steps (None: each policy's own; see policy_max_steps)
+        # --explore-when-stalled: the StallExplorationConfig learned policies ran with (None: the mode)
+        "explore_when_stalled": _stall_settings() if args.explore_when_stalled else None,
     }
+
+
+def _stall_settings() -> dict:
+    from pushjax.config import StallExplorationConfig, to_dict
+
+    return to_dict(StallExplorationConfig())
 
 
 def _step_limit_note(args) -> str:

@@ -162,9 +162,12 @@ class MujocoRunner:
 def run_mujoco_episode(env, policy, key, record: bool = False, on_step: Callable | None = None):
     """One episode on a ``MujocoPushEnv`` reset with ``key``. Returns (EpisodeResult, Trace|None).
 
-    ``on_step(env)`` is called after the reset and after every step (e.g. to render).
+    ``on_step(env)`` is called after the reset and after every step (e.g. to render). A policy
+    with ``reset(key)`` is reset with the episode's key after the environment.
     """
     obs = env.reset(key)
+    if hasattr(policy, "reset"):  # a per-episode policy (pushjax.stall_exploration)
+        policy.reset(key)
     target = np.asarray(env.params.target_xy)
     if on_step is not None:
         on_step(env)
@@ -214,6 +217,8 @@ class MjxRunner:
 
         from pushjax.mjx_env import PushEnv
 
+        if hasattr(policy, "reset"):
+            raise ValueError(f"{policy.name}: a per-episode policy (stall exploration) runs on C MuJoCo only")
         t0 = time.perf_counter()
         cfg = dataclasses.replace(cfg, impl=self.impl)
         _quiet_warp()

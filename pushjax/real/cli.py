@@ -201,6 +201,10 @@ def _parser() -> argparse.ArgumentParser:
                    help="stop after this many frames in a row without the object's tag (default 3)")
     r.add_argument("--joint-limit-margin", type=finite_nonneg_float, default=JOINT_LIMIT_MARGIN_RAD,
                    help=f"rad: stop when a joint comes this close to its limit (default {JOINT_LIMIT_MARGIN_RAD})")
+    r.add_argument("--explore-when-stalled", action="store_true",
+                   help="a learned policy: sample its own distribution instead of its mode while the object has "
+                        "been still for 5 ticks (< 2 mm) short of the target (StallExplorationConfig; the noise "
+                        "is drawn from --seed)")
     r.add_argument("--fast", action="store_true", help="sim: run faster than real time")
     r.add_argument("--episode", type=seed_int, default=0, help="sim: episode draw (randomization key)")
     return p
@@ -461,6 +465,13 @@ def _check_run_inputs(args) -> _RunInputs:
     failure is a one-line error raised before anything is opened or moved."""
     from pushjax.real.handeye import HandEyeCalibration
     task, policy, trained_yaws = _task_and_policy(args.checkpoint)
+    if args.explore_when_stalled:
+        if args.checkpoint == "scripted":
+            raise CliError("--explore-when-stalled samples a learned policy's distribution; the scripted pusher has "
+                           "none (give --checkpoint DIR)")
+        from pushjax.config import StallExplorationConfig
+        from pushjax.stall_exploration import StallExploringPolicy
+        policy = StallExploringPolicy(policy, StallExplorationConfig(), task)
     if args.target is not None:
         _check_target(args.target, task, args.checkpoint)
     if args.target_tag is not None and args.checkpoint != "scripted" and not task.randomize_target:
@@ -486,7 +497,8 @@ def _check_run_inputs(args) -> _RunInputs:
                           pose_timeout_s=args.pose_timeout, max_lost_frames=args.max_lost_frames,
                           joint_limit_margin_rad=args.joint_limit_margin)
     cfg = RunConfig(max_ticks=args.max_ticks, target_xy=tuple(args.target) if args.target else None, safety=safety,
-                    trained_yaw_range_rad=trained_yaws, object_footprint_xy=_object_footprint(args.object, task))
+                    trained_yaw_range_rad=trained_yaws, object_footprint_xy=_object_footprint(args.object, task),
+                    policy_seed=args.seed)
     validate_run_config(cfg, task)
     calib = None
     if args.perception == "camera" or args.robot == "franka":

@@ -110,6 +110,8 @@ class RunConfig:
     # The object's footprint (V, 2), m, object frame about its CoM (pushjax.footprint.footprint_xy
     # of its MJCF file): needed by policies trained with observe_object_shape. None: no footprint.
     object_footprint_xy: np.ndarray | None = None
+    # A per-run policy (``reset(key)``: pushjax.stall_exploration) is reset with PRNGKey(policy_seed).
+    policy_seed: int = 0
 
 
 START_YAW_MARGIN_RAD = 0.35  # ~20 deg: pushes turn the object this much within training episodes
@@ -410,6 +412,9 @@ def run_loop(robot, pose_source, controller, policy, task: TaskConfig, clock: Fi
     res = RunResult(cause="", success=False, ticks=0, final_d2=None)
     last_pose, lost = None, 0
     dt = controller.config.dt
+    if hasattr(policy, "reset"):  # e.g. StallExploringPolicy: its exploration noise, per run
+        import jax  # noqa: PLC0415
+        policy.reset(jax.random.PRNGKey(cfg.policy_seed))
     from pushjax.real.controller import ControllerError
     from pushjax.real.perception import PerceptionError
     from pushjax.real.robot import RobotError

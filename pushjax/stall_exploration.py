@@ -1,0 +1,83 @@
+"""Sampled actions once a deterministic policy has stalled (issue 17; evaluation and deployment).
+
+``contact_family_ft30``'s failures from its home start are time-outs with the object at rest
+(BENCHMARKS.md "The stalls are fixed points"): the pusher beside the object or pinned at the
+workspace clip, the deterministic action the same every step because the observation is. A
+SAC actor is a distribution; its mode is only the convention for evaluation.
+``StallExploringPolicy`` keeps the mode while the object moves, and draws from the policy's own
+tanh-Gaussian (pre-tanh standard deviation times ``StallExplorationConfig.temperature``) while
+the object has been still (``StallExplorationConfig.steps``, ``move_m``) short of the target.
+
+Draws are reproducible: ``reset(key)`` starts an episode (eval.py passes the episode's key, the
+robot loop a run seed); step ``t``'s noise is ``normal(fold_in(fold_in(key, STALL_KEY), t))``.
+The trigger reads only the observation (Eq. 4's d2 and the object's xy), so the same wrapper
+runs in C MuJoCo evaluation and on the robot.
+"""
+from __future__ import annotations
+
+from collections import deque
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from pushjax.config import StallExplorationConfig, TaskConfig
+from pushjax.task import observation_names
+
+STALL_KEY = 7919  # fold_in constant: the exploration noise is independent of the episode draw
+
+
+def object_still(object_xy_history, move_m: float) -> bool:
+    """Whether every position in ``object_xy_history`` ((n, 2) m, oldest first) is within
+    ``move_m`` of the last one."""
+    xy = np.asarray(object_xy_history, float)
+    return bool(np.max(np.linalg.norm(xy - xy[-1], axis=-1)) < move_m)
+
+
+class StallExploringPolicy:
+    """A ``NeuralPolicy`` that samples its own distribution while the object is stalled.
+
+    ``act`` is per episode and stateful: call ``reset(key)`` at every episode start.
+    ``sampled_steps`` counts the steps of this episode that sampled."""
+
+    def __init__(self, policy, cfg: StallExplorationConfig, task: TaskConfig | None = None):
+        if not hasattr(policy, "sample"):
+            raise TypeError(f"stall exploration needs a learned policy with a distribution, not {policy.name!r}")
+        self.policy = policy
+        self.cfg = cfg.validate()
+        self.task = task or policy.task
+        self.name = policy.name
+        self.checkpoint = getattr(policy, "checkpoint", None)
+        names = observation_names(self.task)
+        self._d2, self._px, self._py = names.index("d2"), names.index("px"), names.index("py")
+        self._radius = float(self.task.success_radius_m)
+        self._xy: deque = deque(maxlen=cfg.steps + 1)
+        self._key = None
+        self._t = 0
+        self.sampled_steps = 0
+
+    def check_fits(self, task: TaskConfig) -> None:
+        self.policy.check_fits(task)
+
+    def reset(self, key) -> None:
+        """Start an episode whose exploration noise derives from ``key`` (a JAX PRNG key)."""
+        self._key = jax.random.fold_in(jnp.asarray(key, jnp.uint32), STALL_KEY)
+        self._xy.clear()
+        self._t = 0
+        self.sampled_steps = 0
+
+    def stalled(self, obs) -> bool:
+        """Record ``obs`` and say whether the object has been still for ``steps`` steps short of the target."""
+        obs = np.asarray(obs)
+        self._xy.append((float(obs[self._px]), float(obs[self._py])))
+        return (len(self._xy) == self._xy.maxlen and float(obs[self._d2]) > self._radius
+                and object_still(self._xy, self.cfg.move_m))
+
+    def act(self, obs, target_xy=None):
+        if self._key is None:
+            raise RuntimeError("StallExploringPolicy.act before reset(key)")
+        t, self._t = self._t, self._t + 1
+        if self.stalled(obs):
+            self.sampled_steps += 1
+            return self.policy.sample(obs, jax.random.fold_in(self._key, t), self.cfg.temperature)
+        return self.policy.act(obs, target_xy)

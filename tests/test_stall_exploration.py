@@ -1,0 +1,203 @@
+"""Sampled actions once the object has stalled (pushjax.stall_exploration): the trigger, the
+draws, and the paths that use it (eval.py on C MuJoCo, the robot loop)."""
+from __future__ import annotations
+
+import json
+import pathlib
+
+import jax
+import numpy as np
+import pytest
+
+from pushjax.config import ConfigError, StallExplorationConfig, TaskConfig
+from pushjax.stall_exploration import StallExploringPolicy, object_still
+
+REPO = pathlib.Path(__file__).resolve().parent.parent
+FT30 = REPO / "checkpoints" / "contact_family_ft30"
+TASK = TaskConfig()
+MODE, SAMPLED = np.zeros(3), np.ones(3)
+
+
+class _Fake:
+    """A policy whose mode is zeros and whose every draw is ones (and records its keys)."""
+
+    name, task = "fake", TASK
+
+    def __init__(self):
+        self.keys = []
+
+    def act(self, obs, target_xy=None):
+        return MODE
+
+    def sample(self, obs, key, temperature=1.0):
+        self.keys.append(np.asarray(key))
+        return SAMPLED
+
+
+def _obs(xy, d2=0.1):
+    """An Eq. 4 observation with the object at ``xy`` and ``d2`` m from the target."""
+    return np.array([0.05, d2, 0.0, xy[0], xy[1], 0.5, 0.3])
+
+
+def _wrapped(steps=3, move_m=0.002):
+    pol = StallExploringPolicy(_Fake(), StallExplorationConfig(steps=steps, move_m=move_m), TASK)
+    pol.reset(jax.random.PRNGKey(0))
+    return pol
+
+
+def test_object_still_compares_every_position_with_the_last():
+    assert object_still([(0.5, 0.1), (0.5015, 0.1), (0.501, 0.1)], 0.002)
+    assert not object_still([(0.497, 0.1), (0.5, 0.1), (0.5, 0.1)], 0.002)
+
+
+def test_the_mode_while_the_object_moves_and_a_draw_once_it_has_been_still():
+    pol = _wrapped(steps=3)
+    moving = [pol.act(_obs((0.5 + 0.01 * i, 0.1))) for i in range(6)]
+    assert all((a == MODE).all() for a in moving)
+    # it arrives at 0.56 and stays: still over 3 steps (4 positions) from the 4th observation there
+    still = [pol.act(_obs((0.56, 0.1))) for _ in range(5)]
+    assert [bool((a == SAMPLED).all()) for a in still] == [False, False, False, True, True]
+    assert pol.sampled_steps == 2
+    assert (pol.act(_obs((0.58, 0.1))) == MODE).all()  # it moved again: the mode
+
+
+def test_no_draw_within_the_success_radius():
+    pol = _wrapped(steps=2)
+    acts = [pol.act(_obs((0.5, 0.1), d2=0.5 * TASK.success_radius_m)) for _ in range(6)]
+    assert all((a == MODE).all() for a in acts) and pol.sampled_steps == 0
+
+
+def test_reset_starts_a_new_window_and_new_noise():
+    pol = _wrapped(steps=2)
+    for _ in range(4):
+        pol.act(_obs((0.5, 0.1)))
+    first = [k.copy() for k in pol.policy.keys]
+    pol.reset(jax.random.PRNGKey(0))
+    assert pol.sampled_steps == 0 and (pol.act(_obs((0.5, 0.1))) == MODE).all()  # the window starts empty
+    for _ in range(3):
+        pol.act(_obs((0.5, 0.1)))
+    assert [k.tolist() for k in pol.policy.keys[len(first):]] == [k.tolist() for k in first]  # same key, same noise
+    pol.reset(jax.random.PRNGKey(1))
+    for _ in range(4):
+        pol.act(_obs((0.5, 0.1)))
+    assert pol.policy.keys[-1].tolist() != first[-1].tolist()
+
+
+def test_act_before_reset_is_an_error():
+    pol = StallExploringPolicy(_Fake(), StallExplorationConfig(), TASK)
+    with pytest.raises(RuntimeError, match="reset"):
+        pol.act(_obs((0.5, 0.1)))
+
+
+def test_the_scripted_pusher_cannot_explore():
+    from pushjax.policy import load_policy
+
+    with pytest.raises(TypeError, match="distribution"):
+        StallExploringPolicy(load_policy("scripted", TASK), StallExplorationConfig(), TASK)
+
+
+@pytest.mark.parametrize("kw", [{"steps": 0}, {"move_m": 0.0}, {"move_m": float("nan")}, {"temperature": -1.0}])
+def test_bad_settings_are_config_errors(kw):
+    with pytest.raises(ConfigError):
+        StallExplorationConfig(**kw).validate()
+
+
+@pytest.fixture(scope="module")
+def ft30():
+    from pushjax.policy import load_policy
+
+    return load_policy(FT30)
+
+
+def test_a_draw_at_a_tiny_temperature_is_the_mode_and_at_one_it_is_not(ft30):
+    task = ft30.task
+    obs = np.asarray(jax.random.uniform(jax.random.PRNGKey(3), (task.observation_size,), minval=-0.3, maxval=0.6))
+    mode = ft30.act(obs)
+    key = jax.random.PRNGKey(5)
+    np.testing.assert_allclose(ft30.sample(obs, key, 1e-6), mode, atol=1e-5)
+    draws = np.stack([ft30.sample(obs, jax.random.PRNGKey(k)) for k in range(20)])
+    assert np.all(np.abs(draws) <= 1.0) and np.max(np.abs(draws - mode)) > 0.05
+    np.testing.assert_array_equal(ft30.sample(obs, key), ft30.sample(obs, key))
+
+
+def test_an_episode_on_c_mujoco_is_reset_with_its_key_and_samples_when_stalled(ft30):
+    """A wrapped shipped policy whose mode is replaced by zero action: the object never moves, so
+    after ``steps`` steps every action is a draw; the episode's key seeds them."""
+    from pushjax.config import EnvConfig
+    from pushjax.evaluation.runner import MujocoRunner, mujoco_keys, run_mujoco_episode
+
+    class _Still:
+        name, task, checkpoint = ft30.name, ft30.task, ft30.checkpoint
+
+        def act(self, obs, target_xy=None):
+            return np.zeros(3)
+
+        def sample(self, obs, key, temperature=1.0):
+            return ft30.sample(obs, key, temperature)
+
+    env = MujocoRunner().make_env(EnvConfig(task=ft30.task))
+    pol = StallExploringPolicy(_Still(), StallExplorationConfig(steps=5), ft30.task)
+    key = mujoco_keys(0, 1)[0]
+    res, tr = run_mujoco_episode(env, pol, key, record=True)
+    assert pol.sampled_steps > 0
+    assert np.all(tr.actions[:5] == 0) and np.any(tr.actions[5:] != 0)
+    again = run_mujoco_episode(env, pol, key, record=True)[1]
+    np.testing.assert_array_equal(again.actions, tr.actions)
+
+
+def test_the_mjx_runner_refuses_a_per_episode_policy():
+    from pushjax.config import EnvConfig
+    from pushjax.evaluation.runner import MjxRunner
+
+    with pytest.raises(ValueError, match="C MuJoCo only"):
+        MjxRunner("jax").run(StallExploringPolicy(_Fake(), StallExplorationConfig(), TASK), EnvConfig(), 0, 1)
+
+
+def test_eval_explores_learned_policies_and_records_it(tmp_path, capsys):
+    from pushjax.evaluation.cli import main
+
+    js = tmp_path / "r.json"
+    rc = main(["--compare", str(FT30), "scripted", "--object-xml", str(REPO / "mjcf/objects/eval_set/eval09_T.xml"),
+               "--episodes", "2", "--explore-when-stalled", "--no-figures", "--quiet", "--json", str(js)])
+    assert rc == 0, capsys.readouterr().err
+    rep = json.loads(js.read_text())
+    assert rep["explore_when_stalled"] == {"steps": 5, "move_m": 0.002, "temperature": 1.0}
+    assert set(rep["methods"]) == {"contact_family_ft30+explore", "scripted"}
+
+
+def test_eval_refuses_exploration_on_mjx(capsys):
+    from pushjax.evaluation.cli import main
+
+    rc = main(["--checkpoint", str(FT30), "--explore-when-stalled", "--backend", "mjx", "--episodes", "1"])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and "--backend mujoco" in err and len(err.splitlines()) == 1
+
+
+def test_the_robot_loop_resets_the_policy_with_its_seed():
+    from pushjax.real.deploy import FixedRateClock, RunConfig, RunLog, run_loop
+    from pushjax.real.pose_source import GroundTruthPoseSource
+    from pushjax.real.sim_setup import make_sim_setup
+
+    class _Recorder(_Fake):
+        def reset(self, key):
+            self.reset_key = np.asarray(key)
+
+    setup = make_sim_setup("block", TASK, camera=False)
+    try:
+        setup.robot.reset_episode(jax.random.PRNGKey(0))
+        clock = FixedRateClock(TASK.control_dt, realtime=False)
+        pol = _Recorder()
+        run_loop(setup.robot, GroundTruthPoseSource(setup.robot, clock.now), setup.controller, pol, TASK, clock,
+                 RunConfig(max_ticks=3, policy_seed=7), RunLog(None, echo=False))
+    finally:
+        setup.close()
+    assert pol.reset_key.tolist() == np.asarray(jax.random.PRNGKey(7)).tolist()
+
+
+def test_deploy_refuses_exploration_for_the_scripted_pusher(tmp_path, capsys):
+    from pushjax.real import cli as deploy_cli
+
+    rc = deploy_cli.main(["run", "--robot", "sim", "--perception", "truth", "--fast", "--explore-when-stalled",
+                          "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and "scripted pusher has none" in err and len(err.splitlines()) == 1
