@@ -285,9 +285,10 @@ class StallExplorationConfig:
     A trained actor runs at the mode of its tanh-Gaussian. Where that mode is a fixed point (the
     pusher at rest beside the object, or pushing into the workspace clip, the object short of
     the target) the episode times out. With this on, once the object has moved less than
-    ``move_m`` over the last ``steps`` control steps while it is farther than the success radius
-    from the target, the action is drawn from the policy's own distribution instead of its mode,
-    until the object moves again. The defaults were chosen before any measurement (0.25 s at
+    ``move_m`` over the last ``steps`` control steps, and the pusher has come no closer to it than
+    ``move_m`` (not an approach), while the object is farther than the success radius from the
+    target, the action is drawn from the policy's own distribution instead of its mode, until
+    the object or the pusher's approach moves again. The defaults were chosen before any measurement (0.25 s at
     20 Hz; 2 mm, 40 % of the stall detector's 5 mm) and checked on the validation set
     (BENCHMARKS.md).
     """

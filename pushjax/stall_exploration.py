@@ -6,7 +6,10 @@ workspace clip, the deterministic action the same every step because the observa
 SAC actor is a distribution; its mode is only the convention for evaluation.
 ``StallExploringPolicy`` keeps the mode while the object moves, and draws from the policy's own
 tanh-Gaussian (pre-tanh standard deviation times ``StallExplorationConfig.temperature``) while
-the object has been still (``StallExplorationConfig.steps``, ``move_m``) short of the target.
+the episode has stalled: the object still and the pusher not closing on it over the last
+``StallExplorationConfig.steps`` steps (``move_m``), short of the target. (A first version
+without the pusher condition sampled through every approach, where the object is still too,
+and made eval02_irregular topple more: BENCHMARKS.md.)
 
 Draws are reproducible: ``reset(key)`` starts an episode (eval.py passes the episode's key, the
 robot loop a run seed); step ``t``'s noise is ``normal(fold_in(fold_in(key, STALL_KEY), t))``.
@@ -49,9 +52,11 @@ class StallExploringPolicy:
         self.name = policy.name
         self.checkpoint = getattr(policy, "checkpoint", None)
         names = observation_names(self.task)
-        self._d2, self._px, self._py = names.index("d2"), names.index("px"), names.index("py")
+        self._d1, self._d2 = names.index("d1"), names.index("d2")
+        self._px, self._py = names.index("px"), names.index("py")
         self._radius = float(self.task.success_radius_m)
         self._xy: deque = deque(maxlen=cfg.steps + 1)
+        self._d1s: deque = deque(maxlen=cfg.steps + 1)
         self._key = None
         self._t = 0
         self.sampled_steps = 0
@@ -63,14 +68,20 @@ class StallExploringPolicy:
         """Start an episode whose exploration noise derives from ``key`` (a JAX PRNG key)."""
         self._key = jax.random.fold_in(jnp.asarray(key, jnp.uint32), STALL_KEY)
         self._xy.clear()
+        self._d1s.clear()
         self._t = 0
         self.sampled_steps = 0
 
     def stalled(self, obs) -> bool:
-        """Record ``obs`` and say whether the object has been still for ``steps`` steps short of the target."""
+        """Record ``obs`` and say whether the episode has stalled: over the last ``steps`` steps
+        the object stayed within ``move_m`` and the pusher came no closer to it than ``move_m``
+        (d1), the object farther than the success radius from the target. The d1 condition keeps
+        the approach out: there the object is still too, but the pusher closes ~1-2 cm a step."""
         obs = np.asarray(obs)
         self._xy.append((float(obs[self._px]), float(obs[self._py])))
+        self._d1s.append(float(obs[self._d1]))
         return (len(self._xy) == self._xy.maxlen and float(obs[self._d2]) > self._radius
+                and self._d1s[0] - self._d1s[-1] < self.cfg.move_m
                 and object_still(self._xy, self.cfg.move_m))
 
     def act(self, obs, target_xy=None):

@@ -34,9 +34,9 @@ class _Fake:
         return SAMPLED
 
 
-def _obs(xy, d2=0.1):
-    """An Eq. 4 observation with the object at ``xy`` and ``d2`` m from the target."""
-    return np.array([0.05, d2, 0.0, xy[0], xy[1], 0.5, 0.3])
+def _obs(xy, d2=0.1, d1=0.05):
+    """An Eq. 4 observation with the object at ``xy``, ``d2`` m from the target and ``d1`` m from the pusher."""
+    return np.array([d1, d2, 0.0, xy[0], xy[1], 0.5, 0.3])
 
 
 def _wrapped(steps=3, move_m=0.002):
@@ -59,6 +59,14 @@ def test_the_mode_while_the_object_moves_and_a_draw_once_it_has_been_still():
     assert [bool((a == SAMPLED).all()) for a in still] == [False, False, False, True, True]
     assert pol.sampled_steps == 2
     assert (pol.act(_obs((0.58, 0.1))) == MODE).all()  # it moved again: the mode
+
+
+def test_no_draw_while_the_pusher_approaches_the_still_object():
+    pol = _wrapped(steps=3)
+    approach = [pol.act(_obs((0.5, 0.1), d1=0.15 - 0.01 * i)) for i in range(10)]
+    assert all((a == MODE).all() for a in approach) and pol.sampled_steps == 0
+    arrived = [pol.act(_obs((0.5, 0.1), d1=0.05)) for _ in range(5)]  # it stopped short: a stall
+    assert [bool((a == SAMPLED).all()) for a in arrived] == [False, False, False, True, True]
 
 
 def test_no_draw_within_the_success_radius():

@@ -63,9 +63,10 @@ def build_parser() -> argparse.ArgumentParser:
                      help="several checkpoint or run directories and/or 'scripted', side by side "
                           "(paper Table 2 layout)")
     who.add_argument("--explore-when-stalled", action="store_true",
-                     help="learned policies: sample the policy's own distribution instead of its mode while the "
-                          "object has been still for 5 control steps (< 2 mm) short of the target "
-                          "(StallExplorationConfig; C MuJoCo only; the scripted pusher is unchanged)")
+                     help="learned policies: sample the policy's own distribution instead of its mode while "
+                          "the object has been still and the pusher has not closed on it for 5 control steps "
+                          "(< 2 mm), short of the target (StallExplorationConfig; C MuJoCo only; the scripted "
+                          "pusher is unchanged)")
     what = p.add_argument_group("objects and episodes")
     what.add_argument("--objects", nargs="+", metavar="NAME",
                       help=f"built-in objects to evaluate (default: all of {', '.join(BUILTIN_OBJECTS)}; "

@@ -203,8 +203,8 @@ def _parser() -> argparse.ArgumentParser:
                    help=f"rad: stop when a joint comes this close to its limit (default {JOINT_LIMIT_MARGIN_RAD})")
     r.add_argument("--explore-when-stalled", action="store_true",
                    help="a learned policy: sample its own distribution instead of its mode while the object has "
-                        "been still for 5 ticks (< 2 mm) short of the target (StallExplorationConfig; the noise "
-                        "is drawn from --seed)")
+                        "been still and the pusher has not closed on it for 5 ticks (< 2 mm), short of the target "
+                        "(StallExplorationConfig; the noise is drawn from --seed)")
     r.add_argument("--fast", action="store_true", help="sim: run faster than real time")
     r.add_argument("--episode", type=seed_int, default=0, help="sim: episode draw (randomization key)")
     return p
