@@ -143,8 +143,11 @@ def test_an_episode_on_c_mujoco_is_reset_with_its_key_and_samples_when_stalled(f
         def sample(self, obs, key, temperature=1.0):
             return ft30.sample(obs, key, temperature)
 
-    env = MujocoRunner().make_env(EnvConfig(task=ft30.task))
-    pol = StallExploringPolicy(_Still(), StallExplorationConfig(steps=5), ft30.task)
+    import dataclasses
+
+    task = dataclasses.replace(ft30.task, max_steps=15)
+    env = MujocoRunner().make_env(EnvConfig(task=task))
+    pol = StallExploringPolicy(_Still(), StallExplorationConfig(steps=5), task)
     key = mujoco_keys(0, 1)[0]
     res, tr = run_mujoco_episode(env, pol, key, record=True)
     assert pol.sampled_steps > 0
