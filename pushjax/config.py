@@ -277,6 +277,14 @@ def check_yaw_range(yaw_range, option: str) -> None:
                           f"every orientation), got {lo} {hi}")
 
 
+def check_pusher_start(fraction: float, option: str) -> None:
+    """Raise ConfigError (one line naming ``option``) unless the fraction of episodes whose
+    pusher starts anywhere is in [0, 1] (train.py and eval.py --pusher-start-anywhere)."""
+    if not (math.isfinite(fraction) and 0.0 <= fraction <= 1.0):
+        raise ConfigError(f"{option} takes the fraction of episodes (0 to 1) whose pusher starts anywhere "
+                          f"in the workspace, got {fraction}")
+
+
 @dataclass(frozen=True)
 class StallExplorationConfig:
     """Sampled actions once a deterministic policy has stalled (not in the paper; evaluation and
@@ -288,9 +296,9 @@ class StallExplorationConfig:
     ``move_m`` over the last ``steps`` control steps, and the pusher has come no closer to it than
     ``move_m`` (not an approach), while the object is farther than the success radius from the
     target, the action is drawn from the policy's own distribution instead of its mode, until
-    the object or the pusher's approach moves again. The defaults were chosen before any measurement (0.25 s at
-    20 Hz; 2 mm, 40 % of the stall detector's 5 mm) and checked on the validation set
-    (BENCHMARKS.md).
+    the object moves or the pusher closes in again. The defaults were chosen before any
+    measurement (0.25 s at 20 Hz; 2 mm, 40 % of the stall detector's 5 mm) and measured on the
+    validation and evaluation sets (BENCHMARKS.md "Sampled actions at stalls").
     """
 
     steps: int = 5          # control steps the object must have been still (5 = 0.25 s at 20 Hz)
@@ -298,21 +306,13 @@ class StallExplorationConfig:
     temperature: float = 1.0  # scale of the policy's own pre-tanh standard deviation (1: as trained)
 
     def validate(self) -> "StallExplorationConfig":
-        if not (isinstance(self.steps, int) and self.steps >= 1):
+        if isinstance(self.steps, bool) or not (isinstance(self.steps, int) and self.steps >= 1):
             raise ConfigError(f"stall exploration needs steps >= 1 control step, got {self.steps}")
         if not (math.isfinite(self.move_m) and self.move_m > 0):
             raise ConfigError(f"stall exploration needs move_m > 0 m, got {self.move_m}")
         if not (math.isfinite(self.temperature) and self.temperature > 0):
             raise ConfigError(f"stall exploration needs temperature > 0, got {self.temperature}")
         return self
-
-
-def check_pusher_start(fraction: float, option: str) -> None:
-    """Raise ConfigError (one line naming ``option``) unless the fraction of episodes whose
-    pusher starts anywhere is in [0, 1] (train.py and eval.py --pusher-start-anywhere)."""
-    if not (math.isfinite(fraction) and 0.0 <= fraction <= 1.0):
-        raise ConfigError(f"{option} takes the fraction of episodes (0 to 1) whose pusher starts anywhere "
-                          f"in the workspace, got {fraction}")
 
 
 @dataclass(frozen=True)

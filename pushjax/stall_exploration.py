@@ -9,19 +9,22 @@ tanh-Gaussian (pre-tanh standard deviation times ``StallExplorationConfig.temper
 the episode has stalled: the object still and the pusher not closing on it over the last
 ``StallExplorationConfig.steps`` steps (``move_m``), short of the target. (A first version
 without the pusher condition sampled through every approach, where the object is still too,
-and made eval02_irregular topple more: BENCHMARKS.md.)
+and made eval02_irregular topple more: BENCHMARKS.md "Sampled actions at stalls".)
 
-Draws are reproducible: ``reset(key)`` starts an episode (eval.py passes the episode's key, the
-robot loop a run seed); step ``t``'s noise is ``normal(fold_in(fold_in(key, STALL_KEY), t))``.
-The trigger reads only the observation (Eq. 4's d2 and the object's xy), so the same wrapper
-runs in C MuJoCo evaluation and on the robot.
+Draws are reproducible: ``reset(key)`` starts an episode (eval.py passes the episode's key, so
+episode i's noise is the same on every object, as its draw is; the robot loop
+``fold_in(PRNGKey(seed), episode)``); step ``t``'s noise is
+``normal(fold_in(fold_in(key, STALL_KEY), t))``. The trigger reads only the observation (Eq. 4's
+d1, d2 and the object's xy), so the same wrapper runs in C MuJoCo evaluation and on the robot.
+It compares d1 at the two ends of the window: a pusher backing off from the object or circling
+it at a constant distance counts as stalled too (only closing in does not). On the robot the
+object's xy is the tag's: tag jitter near ``move_m`` would keep the trigger off.
 """
 from __future__ import annotations
 
 from collections import deque
 
 import jax
-import jax.numpy as jnp
 import numpy as np
 
 from pushjax.config import StallExplorationConfig, TaskConfig
@@ -44,36 +47,41 @@ class StallExploringPolicy:
     ``sampled_steps`` counts the steps of this episode that sampled."""
 
     def __init__(self, policy, cfg: StallExplorationConfig, task: TaskConfig | None = None):
+        """``task``: the task the policy runs in (its observation layout and success radius;
+        default the policy's own). ``self.task`` stays the policy's own (its training settings)."""
         if not hasattr(policy, "sample"):
             raise TypeError(f"stall exploration needs a learned policy with a distribution, not {policy.name!r}")
         self.policy = policy
         self.cfg = cfg.validate()
-        self.task = task or policy.task
+        self.task = policy.task
         self.name = policy.name
         self.checkpoint = getattr(policy, "checkpoint", None)
-        names = observation_names(self.task)
+        task = task or policy.task
+        names = observation_names(task)
         self._d1, self._d2 = names.index("d1"), names.index("d2")
         self._px, self._py = names.index("px"), names.index("py")
-        self._radius = float(self.task.success_radius_m)
+        self._radius = float(task.success_radius_m)
         self._xy: deque = deque(maxlen=cfg.steps + 1)
         self._d1s: deque = deque(maxlen=cfg.steps + 1)
         self._key = None
         self._t = 0
         self.sampled_steps = 0
+        # compile the draw now, not at the first stall (on the robot: inside a 20 Hz tick)
+        policy.sample(np.zeros(len(names), np.float32), jax.random.PRNGKey(0), cfg.temperature)
 
     def check_fits(self, task: TaskConfig) -> None:
         self.policy.check_fits(task)
 
     def reset(self, key) -> None:
         """Start an episode whose exploration noise derives from ``key`` (a JAX PRNG key)."""
-        self._key = jax.random.fold_in(jnp.asarray(key, jnp.uint32), STALL_KEY)
+        self._key = jax.random.fold_in(key, STALL_KEY)
         self._xy.clear()
         self._d1s.clear()
         self._t = 0
         self.sampled_steps = 0
 
-    def stalled(self, obs) -> bool:
-        """Record ``obs`` and say whether the episode has stalled: over the last ``steps`` steps
+    def _record_and_check(self, obs) -> bool:
+        """Record ``obs`` in the window and say whether the episode has stalled: over the last ``steps`` steps
         the object stayed within ``move_m`` and the pusher came no closer to it than ``move_m``
         (d1), the object farther than the success radius from the target. The d1 condition keeps
         the approach out: there the object is still too, but the pusher closes ~1-2 cm a step."""
@@ -88,7 +96,7 @@ class StallExploringPolicy:
         if self._key is None:
             raise RuntimeError("StallExploringPolicy.act before reset(key)")
         t, self._t = self._t, self._t + 1
-        if self.stalled(obs):
+        if self._record_and_check(obs):
             self.sampled_steps += 1
             return self.policy.sample(obs, jax.random.fold_in(self._key, t), self.cfg.temperature)
         return self.policy.act(obs, target_xy)

@@ -41,6 +41,7 @@ def _obs(xy, d2=0.1, d1=0.05):
 
 def _wrapped(steps=3, move_m=0.002):
     pol = StallExploringPolicy(_Fake(), StallExplorationConfig(steps=steps, move_m=move_m), TASK)
+    pol.policy.keys.clear()  # the draw compiled at construction
     pol.reset(jax.random.PRNGKey(0))
     return pol
 
@@ -129,8 +130,9 @@ def test_a_draw_at_a_tiny_temperature_is_the_mode_and_at_one_it_is_not(ft30):
 
 
 def test_an_episode_on_c_mujoco_is_reset_with_its_key_and_samples_when_stalled(ft30):
-    """A wrapped shipped policy whose mode is replaced by zero action: the object never moves, so
-    after ``steps`` steps every action is a draw; the episode's key seeds them."""
+    """A wrapped shipped policy whose mode is replaced by zero action: pusher and object at rest,
+    so once the window is full the action is a draw (until a draw moves the pusher closer or
+    the object); the episode's key seeds the draws."""
     from pushjax.config import EnvConfig
     from pushjax.evaluation.runner import MujocoRunner, mujoco_keys, run_mujoco_episode
 
@@ -150,10 +152,13 @@ def test_an_episode_on_c_mujoco_is_reset_with_its_key_and_samples_when_stalled(f
     pol = StallExploringPolicy(_Still(), StallExplorationConfig(steps=5), task)
     key = mujoco_keys(0, 1)[0]
     res, tr = run_mujoco_episode(env, pol, key, record=True)
-    assert pol.sampled_steps > 0
-    assert np.all(tr.actions[:5] == 0) and np.any(tr.actions[5:] != 0)
+    drawn = np.any(tr.actions != 0, axis=1)  # the mode is zero: a non-zero action is a draw
+    assert res.sampled_steps == pol.sampled_steps == drawn.sum() > 0
+    assert not drawn[:5].any() and drawn[5]  # the window fills, then the still pusher draws
     again = run_mujoco_episode(env, pol, key, record=True)[1]
     np.testing.assert_array_equal(again.actions, tr.actions)
+    other = run_mujoco_episode(env, pol, mujoco_keys(0, 2)[1], record=True)[1]
+    assert not np.any(other.actions[:5]) and not np.allclose(other.actions[5], tr.actions[5])
 
 
 def test_the_mjx_runner_refuses_a_per_episode_policy():
@@ -171,9 +176,31 @@ def test_eval_explores_learned_policies_and_records_it(tmp_path, capsys):
     rc = main(["--compare", str(FT30), "scripted", "--object-xml", str(REPO / "mjcf/objects/eval_set/eval09_T.xml"),
                "--episodes", "2", "--explore-when-stalled", "--no-figures", "--quiet", "--json", str(js)])
     assert rc == 0, capsys.readouterr().err
-    rep = json.loads(js.read_text())
+    rep, out = json.loads(js.read_text()), capsys.readouterr().out
     assert rep["explore_when_stalled"] == {"steps": 5, "move_m": 0.002, "temperature": 1.0}
     assert set(rep["methods"]) == {"contact_family_ft30+explore", "scripted"}
+    explored = rep["methods"]["contact_family_ft30+explore"]["objects"]["eval09_T"]
+    assert all(isinstance(e["sampled_steps"], int) for e in explored["per_episode"])
+    assert explored["episodes_sampled"] == sum(e["sampled_steps"] > 0 for e in explored["per_episode"])
+    assert "+explore: the action was drawn" in out
+
+
+def test_eval_refuses_exploration_without_a_learned_policy(capsys):
+    from pushjax.evaluation.cli import main
+
+    rc = main(["--policy", "scripted", "--objects", "block", "--explore-when-stalled", "--episodes", "1"])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and "scripted pusher has" in err and len(err.splitlines()) == 1
+
+
+def test_exploration_keeps_the_policys_own_step_limit_in_the_report(tmp_path, capsys):
+    from pushjax.evaluation.cli import main
+
+    js = tmp_path / "r.json"
+    assert main(["--checkpoint", str(FT30), "--objects", "block", "--episodes", "1", "--max-steps", "3",
+                 "--explore-when-stalled", "--no-figures", "--quiet", "--json", str(js)]) == 0, capsys.readouterr().err
+    rep = json.loads(js.read_text())
+    assert rep["task"]["max_steps"] == 3 and rep["policy_max_steps"] == 100
 
 
 def test_eval_refuses_exploration_on_mjx(capsys):
@@ -199,10 +226,23 @@ def test_the_robot_loop_resets_the_policy_with_its_seed():
         clock = FixedRateClock(TASK.control_dt, realtime=False)
         pol = _Recorder()
         run_loop(setup.robot, GroundTruthPoseSource(setup.robot, clock.now), setup.controller, pol, TASK, clock,
-                 RunConfig(max_ticks=3, policy_seed=7), RunLog(None, echo=False))
+                 RunConfig(max_ticks=3, policy_seed=7, policy_episode=2), RunLog(None, echo=False))
     finally:
         setup.close()
-    assert pol.reset_key.tolist() == np.asarray(jax.random.PRNGKey(7)).tolist()
+    assert pol.reset_key.tolist() == np.asarray(jax.random.fold_in(jax.random.PRNGKey(7), 2)).tolist()
+
+
+def test_deploy_explores_with_a_learned_policy_and_records_it(tmp_path, capsys):
+    from pushjax.real import cli as deploy_cli
+
+    out = tmp_path / "run"
+    rc = deploy_cli.main(["run", "--robot", "sim", "--perception", "truth", "--fast", "--checkpoint", str(FT30),
+                          "--explore-when-stalled", "--seed", "3", "--max-ticks", "8", "--out", str(out)])
+    assert rc in (0, 1), capsys.readouterr().err  # 1: the time limit, not an error
+    summary = json.loads((out / "summary.json").read_text())
+    ticks = [json.loads(line) for line in (out / "ticks.jsonl").read_text().splitlines()]
+    assert summary["explore_when_stalled"] is True and summary["seed"] == 3
+    assert summary["sampled_ticks"] == sum(t["sampled"] for t in ticks) and len(ticks) == summary["ticks"]
 
 
 def test_deploy_refuses_exploration_for_the_scripted_pusher(tmp_path, capsys):

@@ -20,11 +20,12 @@ from dataclasses import dataclass
 from pushjax.atomic import atomic_write_json
 from pushjax.cli_args import (EXIT_INTERRUPTED, EXIT_USAGE, RUN_SUBDIRS, Parser, UsageError, add_checkpoint,
                               add_out, add_seed, resolve_checkpoint, writable_file)
-from pushjax.config import BUILTIN_OBJECTS, TRAINING_OBJECT, UNSEEN_OBJECTS
+from pushjax.config import BUILTIN_OBJECTS, TRAINING_OBJECT, UNSEEN_OBJECTS, StallExplorationConfig
 from pushjax.errors import first_line
 from pushjax.evaluation.runner import STALL_MOVE_M, STALL_STEPS
 
 PROG = "eval.py"
+_STALL = StallExplorationConfig()  # --explore-when-stalled's settings
 FIGURE_MARKER = "success.png"  # written by every evaluation with figures (pushjax.evaluation.figures)
 
 
@@ -64,9 +65,9 @@ def build_parser() -> argparse.ArgumentParser:
                           "(paper Table 2 layout)")
     who.add_argument("--explore-when-stalled", action="store_true",
                      help="learned policies: sample the policy's own distribution instead of its mode while "
-                          "the object has been still and the pusher has not closed on it for 5 control steps "
-                          "(< 2 mm), short of the target (StallExplorationConfig; C MuJoCo only; the scripted "
-                          "pusher is unchanged)")
+                          f"the object has been still and the pusher has not closed on it for {_STALL.steps} control "
+                          f"steps (< {_STALL.move_m * 1000:g} mm), short of the target (StallExplorationConfig; C "
+                          "MuJoCo only; a scripted pusher in --compare is unchanged)")
     what = p.add_argument_group("objects and episodes")
     what.add_argument("--objects", nargs="+", metavar="NAME",
                       help=f"built-in objects to evaluate (default: all of {', '.join(BUILTIN_OBJECTS)}; "
@@ -267,14 +268,13 @@ def with_step_limit(methods: list[Method], max_steps: int | None) -> list[Method
 def with_stall_exploration(methods: list[Method]) -> list[Method]:
     """``methods`` with every learned policy wrapped in ``StallExploringPolicy`` (default
     ``StallExplorationConfig``) and named ``NAME+explore``; the scripted pusher unchanged."""
-    from pushjax.config import StallExplorationConfig
     from pushjax.stall_exploration import StallExploringPolicy
 
     out = []
     for m in methods:
         if m.spec != "scripted":
             m = dataclasses.replace(m, name=f"{m.name}+explore",
-                                    policy=StallExploringPolicy(m.policy, StallExplorationConfig(), m.task))
+                                    policy=StallExploringPolicy(m.policy, _STALL, m.task))
         out.append(m)
     return out
 
@@ -317,6 +317,11 @@ def run(args) -> int:
         raise UsageError(f"--max-steps must be >= 1 control step, got {args.max_steps}")
     if args.video and args.video_episodes < 1:
         raise UsageError(f"--video-episodes must be >= 1, got {args.video_episodes}")
+    if args.explore_when_stalled and args.backend == "mjx":
+        raise UsageError("--explore-when-stalled keeps per-episode state and runs on --backend mujoco only")
+    if args.explore_when_stalled and all(s == "scripted" for s in specs):
+        raise UsageError("--explore-when-stalled samples a learned policy's distribution; the scripted pusher has "
+                         "none (give --checkpoint DIR or --compare with checkpoints)")
     json_path = writable_file(args.json, "--json", args.overwrite) if args.json else None
     video_path = writable_file(args.video, "--video", args.overwrite, (".mp4", ".gif")) if args.video else None
     if not args.no_figures and args.out is not None:
@@ -332,8 +337,6 @@ def run(args) -> int:
 
     enable_compile_cache()
     objects = _object_specs(args)
-    if args.explore_when_stalled and args.backend == "mjx":
-        raise UsageError("--explore-when-stalled keeps per-episode state and runs on --backend mujoco only")
     methods = with_step_limit(_load_methods(specs, args.randomize_target), args.max_steps)
     if args.explore_when_stalled:
         methods = with_stall_exploration(methods)
@@ -519,9 +522,9 @@ def _settings(args) -> dict:
 
 
 def _stall_settings() -> dict:
-    from pushjax.config import StallExplorationConfig, to_dict
+    from pushjax.config import to_dict
 
-    return to_dict(StallExplorationConfig())
+    return to_dict(_STALL)
 
 
 def _step_limit_note(args) -> str:
@@ -551,6 +554,10 @@ def print_report(methods: list[Method], summaries: dict, episodes: int, physics:
                   f"{math.degrees(TOPPLED_TILT_RAD):.0f} deg; it can still be pushed to the target); "
                   f"stalled: time-outs with the object at rest (< {STALL_MOVE_M * 1000:.0f} mm) for the "
                   f"last {STALL_STEPS} steps")
+        if m.name.endswith("+explore"):
+            n = sum(r.get("episodes_sampled", 0) for r in s.values())
+            print(f"+explore: the action was drawn from the policy's distribution, not its mode, at stalls "
+                  f"(--explore-when-stalled) in {n} of {episodes * len(s)} episodes")
         bad = [f"{o}: {r['nonfinite']} non-finite" for o, r in s.items() if r["nonfinite"]]
         if bad:
             print("note: " + "; ".join(bad) + " (physics diverged; counted as no success)")

@@ -51,6 +51,7 @@ class EpisodeResult:
     nonfinite: bool = False
     toppled: bool = False      # the object lay on a side face at some step (pushjax.task.toppled)
     stalled: bool = False      # a time-out with the object at rest for the last STALL_STEPS steps
+    sampled_steps: int = 0     # steps whose action was drawn, not the mode (pushjax.stall_exploration)
 
 
 def stalled(object_xy: np.ndarray, steps: int, ended_early: bool) -> bool:
@@ -191,7 +192,8 @@ def run_mujoco_episode(env, policy, key, record: bool = False, on_step: Callable
                         ret=float(ret), failure=bool(info.failure), nonfinite=bool(info.nonfinite),
                         toppled=toppled,
                         stalled=stalled(np.asarray(object_xy), int(env.steps),
-                                        bool(info.success or info.failure or info.nonfinite)))
+                                        bool(info.success or info.failure or info.nonfinite)),
+                        sampled_steps=int(getattr(policy, "sampled_steps", 0)))
     tr = Trace(np.asarray(d2s), np.asarray(actions).reshape(-1, 3), res.success) if record else None
     return res, tr
 
@@ -310,10 +312,12 @@ def summarize(run: ObjectRun) -> dict:
         "nonfinite": int(sum(e.nonfinite for e in eps)),
         "toppled": int(sum(e.toppled for e in eps)),
         "stalled": int(sum(e.stalled for e in eps)),
+        "episodes_sampled": int(sum(e.sampled_steps > 0 for e in eps)),  # stall exploration drew in these
         "wall_s": round(run.wall_s, 3),
         "per_episode": [{"success": e.success, "steps": e.steps,
                          "final_distance_m": None if not np.isfinite(e.final_distance_m) else e.final_distance_m,
-                         "return": e.ret, "toppled": e.toppled, "stalled": e.stalled} for e in eps],
+                         "return": e.ret, "toppled": e.toppled, "stalled": e.stalled,
+                         "sampled_steps": e.sampled_steps} for e in eps],
     }
 
 

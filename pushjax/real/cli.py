@@ -69,7 +69,7 @@ import numpy as np
 from pushjax.cli_args import (Parser, UsageError, add_checkpoint, add_out, add_seed, finite_nonneg_float, nonneg_int,
                               positive_float, positive_int, resolve_checkpoint, seed_int, unit_fraction,
                               writable_file)
-from pushjax.config import BUILTIN_OBJECTS, TaskConfig
+from pushjax.config import BUILTIN_OBJECTS, StallExplorationConfig, TaskConfig
 from pushjax.errors import PushjaxError, first_line
 from pushjax.real.tags import TAG_THICKNESS_M as TARGET_TAG_THICKNESS_M
 from pushjax.real.tags import SIM_TAG_IDS, TARGET_TAG_ID, TARGET_TAG_SIZE_M
@@ -88,6 +88,7 @@ PRINCIPAL_POINT_TOL_PX = 1.0                    # cx, cy
 DIST_TOL = 1e-3                                 # distortion coefficients, absolute
 
 
+_STALL = StallExplorationConfig()  # run --explore-when-stalled's settings
 DESCRIPTION = "Run a pushing policy on a robot (simulated or a real Franka) through mink IK, or calibrate its camera."
 EXITS = ("exit codes: 0 success; 1 the run stopped without success (time limit or a safety stop,\n"
          "summary.json says which); 2 bad input or an error (one line on stderr); 130 interrupted (Ctrl-C)")
@@ -150,7 +151,7 @@ def _parser() -> argparse.ArgumentParser:
                         help=f"sim: the object on the table, a built-in name ({', '.join(BUILTIN_OBJECTS)}) or an "
                              "object .xml (default block); franka: the object's .xml, required by policies that "
                              "observe its shape (--observe-object-shape)")
-        add_seed(sp, what="sim: object pose, physics and sensor noise")
+        add_seed(sp, what="sim: object pose, physics and sensor noise; run --explore-when-stalled: its noise")
         sp.add_argument("--latency-ticks", type=nonneg_int, default=0,
                         help="sim: command latency, control ticks (default 0)")
         sp.add_argument("--joint-noise", type=finite_nonneg_float, default=0.0,
@@ -203,8 +204,9 @@ def _parser() -> argparse.ArgumentParser:
                    help=f"rad: stop when a joint comes this close to its limit (default {JOINT_LIMIT_MARGIN_RAD})")
     r.add_argument("--explore-when-stalled", action="store_true",
                    help="a learned policy: sample its own distribution instead of its mode while the object has "
-                        "been still and the pusher has not closed on it for 5 ticks (< 2 mm), short of the target "
-                        "(StallExplorationConfig; the noise is drawn from --seed)")
+                        f"been still and the pusher has not closed on it for {_STALL.steps} ticks "
+                        f"(< {_STALL.move_m * 1000:g} mm), short of the target (StallExplorationConfig; the noise is "
+                        "drawn from --seed and --episode)")
     r.add_argument("--fast", action="store_true", help="sim: run faster than real time")
     r.add_argument("--episode", type=seed_int, default=0, help="sim: episode draw (randomization key)")
     return p
@@ -435,7 +437,8 @@ def _summary(res: RunResult | None, error: BaseException | None, args, target_xy
             "target_xy": None if target_xy is None else [float(v) for v in target_xy],
             "target_source": ("tag" if session is not None and session.target_from_tag else
                               "--target" if args.target is not None else "task"),
-            "target_tag_error_m": None if session is None else session.target_tag_error_m}
+            "target_tag_error_m": None if session is None else session.target_tag_error_m,
+            "explore_when_stalled": bool(getattr(args, "explore_when_stalled", False)), "seed": args.seed}
 
 
 def _finish(log: RunLog, res: RunResult | None, error: BaseException | None, args, target_xy, session=None) -> None:
@@ -469,9 +472,8 @@ def _check_run_inputs(args) -> _RunInputs:
         if args.checkpoint == "scripted":
             raise CliError("--explore-when-stalled samples a learned policy's distribution; the scripted pusher has "
                            "none (give --checkpoint DIR)")
-        from pushjax.config import StallExplorationConfig
         from pushjax.stall_exploration import StallExploringPolicy
-        policy = StallExploringPolicy(policy, StallExplorationConfig(), task)
+        policy = StallExploringPolicy(policy, _STALL, task)
     if args.target is not None:
         _check_target(args.target, task, args.checkpoint)
     if args.target_tag is not None and args.checkpoint != "scripted" and not task.randomize_target:
@@ -498,7 +500,7 @@ def _check_run_inputs(args) -> _RunInputs:
                           joint_limit_margin_rad=args.joint_limit_margin)
     cfg = RunConfig(max_ticks=args.max_ticks, target_xy=tuple(args.target) if args.target else None, safety=safety,
                     trained_yaw_range_rad=trained_yaws, object_footprint_xy=_object_footprint(args.object, task),
-                    policy_seed=args.seed)
+                    policy_seed=args.seed, policy_episode=args.episode)
     validate_run_config(cfg, task)
     calib = None
     if args.perception == "camera" or args.robot == "franka":

@@ -110,8 +110,10 @@ class RunConfig:
     # The object's footprint (V, 2), m, object frame about its CoM (pushjax.footprint.footprint_xy
     # of its MJCF file): needed by policies trained with observe_object_shape. None: no footprint.
     object_footprint_xy: np.ndarray | None = None
-    # A per-run policy (``reset(key)``: pushjax.stall_exploration) is reset with PRNGKey(policy_seed).
+    # A per-run policy (``reset(key)``: pushjax.stall_exploration) is reset with
+    # fold_in(PRNGKey(policy_seed), policy_episode).
     policy_seed: int = 0
+    policy_episode: int = 0
 
 
 START_YAW_MARGIN_RAD = 0.35  # ~20 deg: pushes turn the object this much within training episodes
@@ -205,13 +207,15 @@ class RunResult:
     policy_ms: list = field(default_factory=list)
     ik_ms: list = field(default_factory=list)
     overruns: int = 0
+    sampled_ticks: int | None = None  # stall exploration: ticks whose action was drawn (None: not exploring)
 
     def summary(self) -> dict:
         def stats(v):
             return {"median": float(np.median(v)), "p99": float(np.percentile(v, 99)), "n": len(v)} if v else None
         return {"cause": self.cause, "success": self.success, "ticks": self.ticks, "final_d2_m": self.final_d2,
                 "compute_ms": stats(self.compute_ms), "perceive_ms": stats(self.perceive_ms),
-                "policy_ms": stats(self.policy_ms), "ik_ms": stats(self.ik_ms), "overruns": self.overruns}
+                "policy_ms": stats(self.policy_ms), "ik_ms": stats(self.ik_ms), "overruns": self.overruns,
+                "sampled_ticks": self.sampled_ticks}
 
 
 class StopRequest(Exception):
@@ -409,12 +413,13 @@ def run_loop(robot, pose_source, controller, policy, task: TaskConfig, clock: Fi
     s = cfg.safety
     q_lower, q_upper = arm_joint_limits(controller)
     frozen = FrozenPoseDetector(s.frozen_pose_ticks, s.frozen_contact_d1_m, s.frozen_min_step_m)
-    res = RunResult(cause="", success=False, ticks=0, final_d2=None)
+    res = RunResult(cause="", success=False, ticks=0, final_d2=None,
+                    sampled_ticks=0 if hasattr(policy, "sampled_steps") else None)
     last_pose, lost = None, 0
     dt = controller.config.dt
     if hasattr(policy, "reset"):  # e.g. StallExploringPolicy: its exploration noise, per run
         import jax  # noqa: PLC0415
-        policy.reset(jax.random.PRNGKey(cfg.policy_seed))
+        policy.reset(jax.random.fold_in(jax.random.PRNGKey(cfg.policy_seed), cfg.policy_episode))
     from pushjax.real.controller import ControllerError
     from pushjax.real.perception import PerceptionError
     from pushjax.real.robot import RobotError
@@ -456,7 +461,10 @@ def run_loop(robot, pose_source, controller, policy, task: TaskConfig, clock: Fi
             if k == cfg.max_ticks:
                 raise StopRequest(f"time limit ({cfg.max_ticks} ticks, object {d2 * 100:.1f} cm from the target)")
             c2 = time.perf_counter()
+            sampled_before = getattr(policy, "sampled_steps", None)  # stall exploration: did this tick draw?
             action = _act(policy, obs, target)
+            sampled = sampled_before is not None and policy.sampled_steps > sampled_before
+            res.sampled_ticks = None if sampled_before is None else res.sampled_ticks + sampled
             c3 = time.perf_counter()
             ee = task_lib.ee_target(view, action, task, np)
             ee_safe = ee.copy()
@@ -488,7 +496,8 @@ def run_loop(robot, pose_source, controller, policy, task: TaskConfig, clock: Fi
                       "pose_age_s": age, "lost_frames": lost,
                       "pusher_xy": [px, py], "theta": float(obs[2]), "q_cmd": q_cmd.tolist(),
                       "perceive_ms": perceive * 1e3, "policy_ms": (c3 - c2) * 1e3, "ik_ms": (c4 - c3) * 1e3,
-                      "compute_ms": compute * 1e3})
+                      "compute_ms": compute * 1e3,
+                      "sampled": sampled})
             res.ticks = k + 1
             clock.wait()
     except StopRequest as stop:
