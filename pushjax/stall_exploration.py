@@ -81,10 +81,11 @@ class StallExploringPolicy:
         self.sampled_steps = 0
 
     def _record_and_check(self, obs) -> bool:
-        """Record ``obs`` in the window and say whether the episode has stalled: over the last ``steps`` steps
-        the object stayed within ``move_m`` and the pusher came no closer to it than ``move_m``
-        (d1), the object farther than the success radius from the target. The d1 condition keeps
-        the approach out: there the object is still too, but the pusher closes ~1-2 cm a step."""
+        """Record ``obs`` in the window and say whether the episode has stalled: over the last
+        ``steps`` steps the object stayed within ``move_m`` and the pusher came no closer to it
+        than ``move_m`` (d1), the object farther than the success radius from the target. The d1
+        condition keeps the approach out: there the object is still too, but the pusher closes
+        ~1-2 cm a step."""
         obs = np.asarray(obs)
         self._xy.append((float(obs[self._px]), float(obs[self._py])))
         self._d1s.append(float(obs[self._d1]))
