@@ -517,14 +517,8 @@ def _settings(args) -> dict:
         "randomize_physics": bool(args.randomize_physics),
         "max_steps_override": args.max_steps,  # --max-steps (None: each policy's own; see policy_max_steps)
         # --explore-when-stalled: the StallExplorationConfig learned policies ran with (None: the mode)
-        "explore_when_stalled": _stall_settings() if args.explore_when_stalled else None,
+        "explore_when_stalled": dataclasses.asdict(_STALL) if args.explore_when_stalled else None,
     }
-
-
-def _stall_settings() -> dict:
-    from pushjax.config import to_dict
-
-    return to_dict(_STALL)
 
 
 def _step_limit_note(args) -> str:
@@ -554,7 +548,7 @@ def print_report(methods: list[Method], summaries: dict, episodes: int, physics:
                   f"{math.degrees(TOPPLED_TILT_RAD):.0f} deg; it can still be pushed to the target); "
                   f"stalled: time-outs with the object at rest (< {STALL_MOVE_M * 1000:.0f} mm) for the "
                   f"last {STALL_STEPS} steps")
-        if m.name.endswith("+explore"):
+        if hasattr(m.policy, "sampled_steps"):  # a StallExploringPolicy (with_stall_exploration)
             n = sum(r.get("episodes_sampled", 0) for r in s.values())
             print(f"+explore: the action was drawn from the policy's distribution, not its mode, at stalls "
                   f"(--explore-when-stalled) in {n} of {episodes * len(s)} episodes")

@@ -58,10 +58,11 @@ def stalled(object_xy: np.ndarray, steps: int, ended_early: bool) -> bool:
     """Whether an episode timed out stalled (STALL_STEPS, STALL_MOVE_M). ``object_xy``: (T + 1, 2)
     m, the object's position at the reset and after each step; ``ended_early``: success,
     failure or non-finite physics ended it."""
+    from pushjax.stall_exploration import object_still  # noqa: PLC0415 (imports jax: keeps eval.py --help fast)
+
     if ended_early or steps < STALL_STEPS:
         return False
-    window = np.asarray(object_xy[steps - STALL_STEPS:steps + 1], float)
-    return bool(np.max(np.linalg.norm(window - window[-1], axis=-1)) < STALL_MOVE_M)
+    return object_still(object_xy[steps - STALL_STEPS:steps + 1], STALL_MOVE_M)
 
 
 @dataclass

@@ -464,7 +464,8 @@ def run_loop(robot, pose_source, controller, policy, task: TaskConfig, clock: Fi
             sampled_before = getattr(policy, "sampled_steps", None)  # stall exploration: did this tick draw?
             action = _act(policy, obs, target)
             sampled = sampled_before is not None and policy.sampled_steps > sampled_before
-            res.sampled_ticks = None if sampled_before is None else res.sampled_ticks + sampled
+            if sampled_before is not None:
+                res.sampled_ticks = policy.sampled_steps  # counted from the run's reset
             c3 = time.perf_counter()
             ee = task_lib.ee_target(view, action, task, np)
             ee_safe = ee.copy()
