@@ -128,6 +128,17 @@ class TaskConfig:
     # forever. Ablation in BENCHMARKS.md.
     failure_penalty: float = -200.0
     success_bonus: float = 0.0               # the paper has none
+    # Training only, our addition, off by default (0 = the paper): an episode ends as a success
+    # only within ``success_radius_m - success_margin_m`` (m) of the target, so that the learner
+    # aims inside the 2 cm radius instead of at its edge. Why: the family policies' time-outs on
+    # the evaluation's T's and irregular shapes end 2.1-3.3 cm from the target with the pusher
+    # at rest beside the object (BENCHMARKS.md, nineteenth and twenty-third sessions): the
+    # critic's value flattens toward the terminal one near the radius, so the last centimetre
+    # is worth little to the actor. eval.py and the robot loop always judge success at
+    # ``success_radius_m`` (the policy's margin is set to 0 when it is loaded for evaluation and
+    # recorded as the report's ``policy_success_margin_m``); the learner's own per-epoch
+    # evaluation runs the training task, so it judges at the tighter radius.
+    success_margin_m: float = 0.0
     # Potential-based progress shaping (Ng et al., 1999), our addition, off by default:
     # + k * (d2_prev - gamma * d2) per step with Phi(s) = -k * d2 and Phi(terminal) = 0.
     # It leaves the optimal policy of the paper's reward unchanged and gives the learner a
@@ -197,6 +208,9 @@ class TaskConfig:
         for name in ("max_dxy_m", "max_dyaw_rad", "success_radius_m", "control_hz"):
             if not (math.isfinite(getattr(self, name)) and getattr(self, name) > 0):
                 raise ConfigError(f"{name} must be a finite number > 0, got {getattr(self, name)}")
+        if not (math.isfinite(self.success_margin_m) and 0 <= self.success_margin_m < self.success_radius_m):
+            raise ConfigError(f"success margin must be >= 0 m and below the {self.success_radius_m} m success "
+                              f"radius (training ends episodes within radius - margin), got {self.success_margin_m}")
         return self
 
 

@@ -201,7 +201,7 @@ def in_object_workspace(object_xy, task: TaskConfig):
 def outcome(view: TaskView, task: TaskConfig, xp) -> Outcome:
     d2 = xp.linalg.norm(view.target_xy - view.object_xy)
     inside = in_object_workspace(view.object_xy, task)
-    success = d2 < task.success_radius_m
+    success = d2 < task.success_radius_m - task.success_margin_m  # margin: training only (TaskConfig)
     return Outcome(success=success, failure=(~inside) & (~success), d2=d2)
 
 

@@ -98,7 +98,7 @@ def _edit_meta(src: pathlib.Path, dst: pathlib.Path, **changes) -> pathlib.Path:
     shutil.copytree(src, dst)
     meta = json.loads((dst / "checkpoint.json").read_text())
     for k, v in changes.items():
-        if k in ("randomize_target", "max_steps"):
+        if k in ("randomize_target", "max_steps", "success_margin_m"):
             meta["config"]["env"]["task"][k] = v
         else:
             meta[k] = v
@@ -608,3 +608,16 @@ def test_pusher_start_anywhere_is_reported(tmp_path, capsys):
 def test_a_bad_pusher_start_fraction_is_refused(capsys, bad):
     err = _check_error(capsys, main(["--policy", "scripted", "--objects", "block", "--pusher-start-anywhere", bad]))
     assert "--pusher-start-anywhere takes the fraction" in err
+
+
+def test_a_training_success_margin_does_not_judge_the_evaluation(dummy_checkpoint, tmp_path):
+    # A policy trained to end episodes within 2 cm - 5 mm is still judged at the 2 cm radius.
+    ck = _edit_meta(dummy_checkpoint, tmp_path / "ck", success_margin_m=0.005)
+    from pushjax.evaluation.cli import _load_methods
+    (m,) = _load_methods([str(ck)])
+    assert m.task.success_margin_m == 0.0 and m.policy.task.success_margin_m == 0.005
+    js = tmp_path / "r.json"
+    assert main(["--checkpoint", str(ck), "--objects", "block", "--episodes", "1", "--no-figures",
+                 "--json", str(js), "--quiet"]) == 0
+    rep = json.loads(js.read_text())
+    assert rep["task"]["success_margin_m"] == 0.0 and rep["policy_success_margin_m"] == 0.005

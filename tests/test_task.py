@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from pushjax import contact, task
-from pushjax.config import TaskConfig
+from pushjax.config import ConfigError, TaskConfig
 
 TARGET = np.array([0.5, -0.1])
 
@@ -244,3 +244,18 @@ def test_contact_floor_leaves_the_reach_branch():
     v = view((0.5, 0.3), (0.5, 0.15))
     r = task.contact_reward_terms(v, v, task.contact_geometry(v, cfg, np), cfg, np)
     assert r["contact_floor"] == 0 and sum(r.values()) == pytest.approx(math.exp(-0.15) - 2)
+
+
+def test_a_success_margin_ends_episodes_only_inside_the_tighter_radius():
+    # 1.8 cm from the target (0.5, -0.1): a success at the paper's 2 cm, not with a 5 mm margin
+    v = view(obj_xy=(0.5, -0.082))
+    assert bool(task.outcome(v, TaskConfig(), np).success)
+    tight = TaskConfig(success_margin_m=0.005)
+    assert not bool(task.outcome(v, tight, np).success)
+    assert bool(task.outcome(view(obj_xy=(0.5, -0.086)), tight, np).success)  # 1.4 cm
+
+
+@pytest.mark.parametrize("margin", [-0.001, 0.02, 0.03, float("nan")])
+def test_a_bad_success_margin_is_refused(margin):
+    with pytest.raises(ConfigError, match="success margin"):
+        TaskConfig(success_margin_m=margin).validate()

@@ -245,10 +245,13 @@ def test_checkpoint_with_the_same_size_but_other_observations_is_rejected():
 def test_task_options_and_presets_reach_the_config():
     import train
 
-    cfg = train.build_config(train.parser().parse_args(["--success-bonus", "25", "--max-steps", "80"]))
+    cfg = train.build_config(train.parser().parse_args(["--success-bonus", "25", "--max-steps", "80",
+                                                        "--success-margin", "0.005"]))
     assert cfg.env.task.success_bonus == 25.0 and cfg.env.task.max_steps == 80
+    assert cfg.env.task.success_margin_m == 0.005
     paper = train.build_config(train.parser().parse_args(["--preset", "paper"]))
     assert paper.env.task.success_bonus == 0.0  # the paper has no success reward
+    assert paper.env.task.success_margin_m == 0.0  # nor a tighter training radius
     default = train.build_config(train.parser().parse_args([]))
     assert default == train.build_config(train.parser().parse_args(["--preset", train.DEFAULT_PRESET]))
     fast = train.build_config(train.parser().parse_args(["--preset", "fast", "--num-envs", "128"])).validate()

@@ -245,7 +245,8 @@ def _load_methods(specs: list[str], randomize_target: bool = False) -> list[Meth
             name = "scripted"
         else:
             pol = load_policy(s)                 # CheckpointError: missing / corrupt / unfit parameters
-            task = pol.config.env.task.validate()
+            # success at the task's radius (2 cm): a training success margin does not judge here
+            task = dataclasses.replace(pol.config.env.task, success_margin_m=0.0).validate()
             pol.check_fits(task)                 # PolicyMismatchError: observation/action sizes
             name = method_name(s)
         base, k = name, 2
@@ -605,7 +606,9 @@ def build_report(args, methods: list[Method], summaries: dict, physics: str, fig
 
     def one(m: Method) -> dict:
         return {"checkpoint": m.spec, "method": m.name, "task": to_dict(m.task),
-                "policy_max_steps": m.policy.task.max_steps, "objects": summaries[m.name]}
+                "policy_max_steps": m.policy.task.max_steps,
+                "policy_success_margin_m": getattr(m.policy.task, "success_margin_m", 0.0),
+                "objects": summaries[m.name]}
 
     if len(methods) == 1:
         return {**one(methods[0]), **common}

@@ -158,6 +158,9 @@ def parser() -> argparse.ArgumentParser:
                         "worse than hovering, for families of shapes with long lever arms)")
     t.add_argument("--success-bonus", type=float,
                    help="reward on the step that reaches the target (paper: none, 0; fast preset: see README)")
+    t.add_argument("--success-margin", type=float, metavar="M",
+                   help="end training episodes as successes only within the 2 cm radius less M metres (paper: "
+                        "0), so the policy aims inside the radius; eval.py and deploy still judge at 2 cm")
     t.add_argument("--randomize-target", action="store_true", default=None,
                    help="a new target per episode over the table region of TaskConfig.target_*_range_m; "
                         "the observation then ends with the target [tx, ty] (9 values)")
@@ -214,6 +217,7 @@ def build_config(args):
     task = dataclasses.replace(
         task_b, reward=args.reward, failure_penalty=pick(args.failure_penalty, task_b.failure_penalty),
         success_bonus=pick(args.success_bonus, task_b.success_bonus),
+        success_margin_m=pick(args.success_margin, task_b.success_margin_m),
         contact_reward_floor=pick(args.contact_floor, task_b.contact_reward_floor),
         progress_shaping_per_m=pick(args.progress_shaping, task_b.progress_shaping_per_m),
         reach_shaping_per_m=pick(args.reach_shaping, task_b.reach_shaping_per_m),
