@@ -96,7 +96,7 @@ def main(argv=None) -> int:
     except PushjaxError as exc:
         p.error(str(exc).splitlines()[0])
     name = pathlib.Path(args.object_xml).stem
-    cfg = EnvConfig(object_name=name, object_xml=args.object_xml, task=pol.task,
+    cfg = EnvConfig(object_name=name, object_xml=args.object_xml, task=pol.task.for_evaluation(),
                     randomization=RandomizationConfig(randomize_physics=args.randomize_physics,
                                                       pusher_start_anywhere_fraction=args.pusher_start_anywhere))
     env = R.MujocoRunner().make_env(cfg)

@@ -187,6 +187,11 @@ class TaskConfig:
     def action_size(self) -> int:
         return 3
 
+    def for_evaluation(self) -> "TaskConfig":
+        """This task as every evaluation runs it: success judged at ``success_radius_m`` (a
+        training ``success_margin_m`` removed), everything else unchanged."""
+        return dataclasses.replace(self, success_margin_m=0.0)
+
     def validate(self) -> "TaskConfig":
         if self.reward not in RewardNames:
             raise ConfigError(f"unknown reward {self.reward!r}; choose one of {', '.join(RewardNames)}")

@@ -610,14 +610,21 @@ def test_a_bad_pusher_start_fraction_is_refused(capsys, bad):
     assert "--pusher-start-anywhere takes the fraction" in err
 
 
-def test_a_training_success_margin_does_not_judge_the_evaluation(dummy_checkpoint, tmp_path):
-    # A policy trained to end episodes within 2 cm - 5 mm is still judged at the 2 cm radius.
-    ck = _edit_meta(dummy_checkpoint, tmp_path / "ck", success_margin_m=0.005)
+def test_a_training_success_margin_does_not_judge_the_evaluation(dummy_checkpoint, tmp_path, monkeypatch):
+    # A policy trained to end episodes within 2 cm - 5 mm is still judged at the 2 cm radius:
+    # every environment eval.py builds for it has no margin, and the report says both.
+    from pushjax.evaluation import runner
     from pushjax.evaluation.cli import _load_methods
+
+    ck = _edit_meta(dummy_checkpoint, tmp_path / "ck", success_margin_m=0.005)
     (m,) = _load_methods([str(ck)])
     assert m.task.success_margin_m == 0.0 and m.policy.task.success_margin_m == 0.005
+    built, make_env = [], runner.MujocoRunner.make_env
+    monkeypatch.setattr(runner.MujocoRunner, "make_env",
+                        lambda self, cfg: built.append(cfg.task.success_margin_m) or make_env(self, cfg))
     js = tmp_path / "r.json"
     assert main(["--checkpoint", str(ck), "--objects", "block", "--episodes", "1", "--no-figures",
                  "--json", str(js), "--quiet"]) == 0
     rep = json.loads(js.read_text())
+    assert built == [0.0]
     assert rep["task"]["success_margin_m"] == 0.0 and rep["policy_success_margin_m"] == 0.005

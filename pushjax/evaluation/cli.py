@@ -245,8 +245,7 @@ def _load_methods(specs: list[str], randomize_target: bool = False) -> list[Meth
             name = "scripted"
         else:
             pol = load_policy(s)                 # CheckpointError: missing / corrupt / unfit parameters
-            # success at the task's radius (2 cm): a training success margin does not judge here
-            task = dataclasses.replace(pol.config.env.task, success_margin_m=0.0).validate()
+            task = pol.config.env.task.for_evaluation().validate()  # success at 2 cm, margin or not
             pol.check_fits(task)                 # PolicyMismatchError: observation/action sizes
             name = method_name(s)
         base, k = name, 2
