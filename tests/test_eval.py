@@ -406,10 +406,10 @@ def test_compare_names_the_checkpoint_with_the_highest_lowest_success(capsys):
     assert [line.split()[1:] for line in out.splitlines() if line.startswith("lowest")] == [["0.50", "0.80", "0.80"]]
 
 
-@pytest.mark.parametrize("name", ["contact_family_anyyaw", "contact_family_ft30"])
+@pytest.mark.parametrize("name", ["contact_family_anyyaw", "contact_family_ft30", "contact_family_anywhere"])
 def test_shipped_any_yaw_checkpoint_pushes_from_turned_starts(name):
-    """checkpoints/contact_family_anyyaw and its 30-shape fine-tune contact_family_ft30 (both
-    trained with --object-yaw-range -pi pi) on C MuJoCo: the block started 2-3 rad from Table 1's
+    """checkpoints/contact_family_anyyaw and its fine-tunes contact_family_ft30 and
+    contact_family_anywhere (all trained with --object-yaw-range -pi pi) on C MuJoCo: the block started 2-3 rad from Table 1's
     yaws, random targets (BENCHMARKS.md: the Table 1 policy scores 0.30 on the block from any
     start yaw)."""
     import pathlib
@@ -628,3 +628,32 @@ def test_a_training_success_margin_does_not_judge_the_evaluation(dummy_checkpoin
     rep = json.loads(js.read_text())
     assert built == [0.0]
     assert rep["task"]["success_margin_m"] == 0.0 and rep["policy_success_margin_m"] == 0.005
+
+
+def test_shipped_anywhere_checkpoint_pushes_from_starts_anywhere():
+    """checkpoints/contact_family_anywhere (half its training starts anywhere, a 1.5 cm training
+    radius) pushes a T home from pushers started anywhere in the workspace, judged at 2 cm
+    (ft30, trained from home starts only, manages 0.49 on eval09_T: BENCHMARKS.md)."""
+    import jax
+    import numpy as np
+
+    from pushjax.config import EnvConfig, RandomizationConfig
+    from pushjax.mujoco_env import MujocoPushEnv
+    from pushjax.policy import load_policy
+
+    pol = load_policy(REPO / "checkpoints" / "contact_family_anywhere")
+    cfg = pol.checkpoint.config
+    assert cfg.env.randomization.pusher_start_anywhere_fraction == 0.5 and cfg.env.task.success_margin_m == 0.005
+    task = cfg.env.task.for_evaluation()
+    env = MujocoPushEnv(EnvConfig(object_name="eval04_T", object_xml=str(REPO / "mjcf/objects/eval_set/eval04_T.xml"),
+                                  task=task, randomization=RandomizationConfig(pusher_start_anywhere_fraction=1.0)))
+    wins, finals = 0, []
+    for i in range(8):
+        obs = env.reset(jax.random.fold_in(jax.random.PRNGKey(0), i))
+        for _ in range(task.max_steps):
+            obs, done, info = env.step(np.asarray(pol.act(obs, None)))
+            if done:
+                break
+        wins += info.success
+        finals.append(info.d2)
+    assert wins >= 6, finals  # 7 of 8 when written; contact_family_ft30 wins 3 of these 8
