@@ -1,53 +1,63 @@
 #!/usr/bin/env bash
-# Split the GPU machine's missing wheels (mujoco, mjx, brax, mink, ... and warp-lang, ~150 MB)
-# into parts that each fit one device call beside the working tree (64 MiB in all per call).
-# Run from the project root after `bash ../shared/device/prepare-wheels.sh` (it fills .whl):
+# Pack the GPU machine's missing wheels (mujoco, mjx, brax, mink, ...) and warp-lang (~150 MB) into
+# folders that each fit one device call beside the working tree (64 MiB in all per call).
+# Run from the project root after `bash ../shared/device/prepare-wheels.sh` (it fills .whl), and
+# run it again whenever the tracked tree has grown (it sizes the parts to the tree as it is now):
 #
-#   bash bench/gpu_carry.sh            # writes .wm (wheels less GUI/web ones) and .wq1 ... .wqN
+#   bash bench/gpu_carry.sh            # writes .wq01 ... .wqNN and prints the calls to make
 #
-# It prints the calls to make back to back (the device keeps /tmp while it stays warm):
-#   call 1:   carry [".wm", ".wq1"]  installs .wm into /tmp/site and stores the first warp part
-#   call k:   carry [".wqK"]          stores part K
-#   last:     carry [".wqN"]          stores the last part, assembles and installs warp-lang, then
-#             runs the work (see the printed PREFIX, which ends with `export PYTHONPATH=...`).
-# If a reply says "warm": false after call 1, /tmp is gone: start again from call 1.
+# Every call carries one folder and copies its files into /tmp/wp on the device (kept between
+# back-to-back calls while the machine stays warm); the last call also assembles warp-lang from
+# its parts, installs every wheel into /tmp/site and then runs the work (the printed PREFIX ends
+# with `export PYTHONPATH=...`). If a reply says "warm": false after call 1, /tmp is gone: start
+# again from call 1.
 set -euo pipefail
 LIMIT=67108864                        # 64 MiB: the working tree plus every carried path
-MARGIN=${MARGIN:-4000000}             # room for the tree to grow (reports, notes) during a session
+MARGIN=${MARGIN:-1500000}             # room for the tree to grow (notes, small edits) meanwhile
 tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
 python3 -m pip download -q --no-deps --only-binary=:all: --python-version 3.12 --implementation cp \
   --platform manylinux_2_28_x86_64 --platform manylinux_2_34_x86_64 --platform manylinux_2_17_x86_64 \
-  --platform manylinux2014_x86_64 -d "$tmp" "warp-lang${1:+==$1}" 2>&1 | grep -v -i warning || true
-whl=$(ls "$tmp"/warp_lang-*.whl | head -1); name=$(basename "$whl")
-for p in /.wm/ '/.wq*/'; do grep -qxF "$p" .git/info/exclude 2>/dev/null || echo "$p" >> .git/info/exclude; done
-rm -rf .wm .wq*; mkdir -p .wm
-cp .whl/*.whl .wm/
-rm -f .wm/mujoco_studio-* .wm/pyopengl-* .wm/flask-* .wm/flask_cors-*   # GUI / web: not needed headless
-tree=$(git ls-files -z | xargs -0 du -cb | tail -1 | cut -f1)
-untracked=$(git ls-files -z --others --exclude-standard | xargs -0 -r du -cb | tail -1 | cut -f1)
-tree=$(( tree + ${untracked:-0} ))
-wm=$(du -cb .wm/* | tail -1 | cut -f1)
+  --platform manylinux2014_x86_64 -d "$tmp" "warp-lang${1:+==$1}" > "$tmp/pip.log" 2>&1 || true
+whl=$(ls "$tmp"/warp_lang-*.whl 2>/dev/null | head -1 || true)
+[ -n "$whl" ] || { echo "error: pip could not download warp-lang:" >&2; grep -iv warning "$tmp/pip.log" >&2; exit 1; }
+ls .whl/*.whl > /dev/null 2>&1 || { echo "error: no wheels in .whl: run bash ../shared/device/prepare-wheels.sh first" >&2; exit 1; }
+name=$(basename "$whl")
+grep -qxF '/.wq*/' .git/info/exclude 2>/dev/null || echo '/.wq*/' >> .git/info/exclude
+rm -rf .wq*
+# what travels anyway: tracked files present in the working tree, and untracked files not ignored
+tree=$( { git ls-files -z; git ls-files -z --others --exclude-standard; } \
+        | { xargs -0 -r stat -c %s 2>/dev/null || true; } | awk '{s += $1} END {print s + 0}')
 room=$(( LIMIT - MARGIN - tree ))
-first=$(( room - wm ))
-(( first > 1000000 )) || { echo "no room beside .wm (tree $tree B, .wm $wm B): carry .wm alone first" >&2; first=0; }
-size=$(stat -c %s "$whl")
-rest=$(( size - first )); parts=$(( (rest + room - 1) / room )); chunk=$(( (rest + parts - 1) / parts ))
-i=1; off=0
-if (( first > 0 )); then
-  mkdir -p .wq1; dd if="$whl" of=.wq1/part-01 bs=1M iflag=count_bytes count="$first" status=none
-  off=$first; i=2
-fi
-while (( off < size )); do
-  d=$(printf ".wq%d" $i); mkdir -p "$d"
-  dd if="$whl" of="$d/part-$(printf %02d $i)" bs=1M iflag=skip_bytes,count_bytes skip="$off" count="$chunk" status=none
-  off=$(( off + chunk )); i=$(( i + 1 ))
+(( room > 1000000 )) || { echo "error: the tree ($tree B) leaves no room under 64 MiB: shrink it first" >&2; exit 1; }
+# wheels, largest first, each into the first folder with room (GUI / web wheels stay behind)
+wheels=$(ls -S .whl/*.whl | grep -v -e mujoco_studio- -e pyopengl- -e flask- -e flask_cors-)
+n=0; declare -A used
+for w in $wheels; do
+  s=$(stat -c %s "$w")
+  (( s <= room )) || { echo "error: $w ($s B) is larger than one call's room ($room B)" >&2; exit 1; }
+  k=1; while (( k <= n )) && (( ${used[$k]} + s > room )); do k=$(( k + 1 )); done
+  if (( k > n )); then n=$k; used[$k]=0; mkdir -p "$(printf .wq%02d "$k")"; fi
+  cp "$w" "$(printf .wq%02d "$k")/"; used[$k]=$(( ${used[$k]} + s ))
 done
-last=$(( i - 1 ))
-echo "$name" > .wm/NAME; (cd "$tmp" && sha256sum "$name") > .wm/SHA256
-cat .wq*/part-* | cmp - "$whl"
-echo "tree $tree B, .wm $wm B, warp $size B in $last parts of <= $chunk B (limit $LIMIT, margin $MARGIN)"
-echo "call 1: carry [\".wm\"$( (( first > 0 )) && echo ', ".wq1"')] command:"
-echo "  mkdir -p /tmp/wp && cp .wm/NAME .wm/SHA256 /tmp/wp/ && $( (( first > 0 )) && echo 'cp .wq1/* /tmp/wp/ && ')python3 -m pip install -q --no-index --no-deps --no-compile --no-cache-dir --target /tmp/site .wm/*.whl"
-for k in $(seq $(( (first > 0) ? 2 : 1 )) $(( last - 1 ))); do echo "call: carry [\".wq$k\"] command: cp .wq$k/* /tmp/wp/"; done
-echo "last: carry [\".wq$last\"] command: PREFIX && <work>, PREFIX ="
-echo "  cp .wq$last/* /tmp/wp/ && cat /tmp/wp/part-* > /tmp/wp/\$(cat /tmp/wp/NAME) && (cd /tmp/wp && sha256sum -c SHA256) && python3 -m pip install -q --no-index --no-deps --no-compile --target /tmp/site /tmp/wp/\$(cat /tmp/wp/NAME) && export PYTHONPATH=/tmp/site:\$PWD"
+# warp-lang in parts: the rest of the last wheel folder, then whole folders
+size=$(stat -c %s "$whl"); off=0; part=1; k=$n
+while (( off < size )); do
+  free=$(( room - ${used[$k]:-0} ))
+  if (( free < 1000000 )); then k=$(( k + 1 )); used[$k]=0; mkdir -p "$(printf .wq%02d "$k")"; continue; fi
+  count=$(( size - off < free ? size - off : free ))
+  dd if="$whl" of="$(printf .wq%02d/part-%03d "$k" "$part")" bs=1M iflag=skip_bytes,count_bytes \
+     skip="$off" count="$count" status=none
+  off=$(( off + count )); used[$k]=$(( ${used[$k]} + count )); part=$(( part + 1 ))
+done
+last=$k
+first=.wq01
+echo "$name" > "$first/NAME"; (cd "$tmp" && sha256sum "$name") > "$first/SHA256"
+cat .wq*/part-* | cmp - "$whl"    # the glob sorts .wqNN and part-NNN in order
+echo "tree $tree B; $last calls of <= $room B each (limit $LIMIT, margin $MARGIN); warp-lang $size B in $(( part - 1 )) parts"
+echo "call 1: carry [\".wq01\"] command: rm -rf /tmp/wp /tmp/site && mkdir -p /tmp/wp && cp .wq01/* /tmp/wp/"
+for k in $(seq 2 $(( last - 1 ))); do
+  printf 'call %d: carry [".wq%02d"] command: cp .wq%02d/* /tmp/wp/\n' "$k" "$k" "$k"
+done
+printf 'call %d (last): carry [".wq%02d"] command: PREFIX && <work>, PREFIX =\n' "$last" "$last"
+printf '  cp .wq%02d/* /tmp/wp/ && cd /tmp/wp && cat part-* > "$(cat NAME)" && sha256sum -c SHA256 && cd - > /dev/null && ' "$last"
+echo 'python3 -m pip install -q --no-index --no-deps --no-compile --no-cache-dir --upgrade --target /tmp/site /tmp/wp/*.whl && export PYTHONPATH=/tmp/site:$PWD'

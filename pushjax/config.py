@@ -214,8 +214,9 @@ class TaskConfig:
             if not (math.isfinite(getattr(self, name)) and getattr(self, name) > 0):
                 raise ConfigError(f"{name} must be a finite number > 0, got {getattr(self, name)}")
         if not (math.isfinite(self.success_margin_m) and 0 <= self.success_margin_m < self.success_radius_m):
-            raise ConfigError(f"success margin must be >= 0 m and below the {self.success_radius_m} m success "
-                              f"radius (training ends episodes within radius - margin), got {self.success_margin_m}")
+            raise ConfigError(f"success_margin_m (--success-margin) must be >= 0 m and below the "
+                              f"{self.success_radius_m} m success radius (training ends episodes within "
+                              f"radius - margin), got {self.success_margin_m}")
         return self
 
 

@@ -422,7 +422,7 @@ def test_shipped_any_yaw_checkpoint_pushes_from_turned_starts(name):
     from pushjax.policy import load_policy
 
     pol = load_policy(pathlib.Path(__file__).resolve().parent.parent / "checkpoints" / name)
-    task = pol.checkpoint.config.env.task
+    task = pol.checkpoint.config.env.task.for_evaluation()  # judged at 2 cm (contact_family_anywhere: 1.5 in training)
     assert pol.checkpoint.config.env.randomization.object_yaw_range_rad == (-3.1416, 3.1416)
     env = MujocoPushEnv(EnvConfig(task=task, randomization=RandomizationConfig(object_yaw_range_rad=(2.0, 3.0))))
     wins = 0
@@ -633,7 +633,8 @@ def test_a_training_success_margin_does_not_judge_the_evaluation(dummy_checkpoin
 def test_shipped_anywhere_checkpoint_pushes_from_starts_anywhere():
     """checkpoints/contact_family_anywhere (half its training starts anywhere, a 1.5 cm training
     radius) pushes a T home from pushers started anywhere in the workspace, judged at 2 cm
-    (ft30, trained from home starts only, manages 0.49 on eval09_T: BENCHMARKS.md)."""
+    (contact_family_ft30, trained from home starts only: 0.57 on eval04_T from anywhere,
+    BENCHMARKS.md)."""
     import jax
     import numpy as np
 

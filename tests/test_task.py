@@ -257,5 +257,10 @@ def test_a_success_margin_ends_episodes_only_inside_the_tighter_radius():
 
 @pytest.mark.parametrize("margin", [-0.001, 0.02, 0.03, float("nan")])
 def test_a_bad_success_margin_is_refused(margin):
-    with pytest.raises(ConfigError, match="success margin"):
+    with pytest.raises(ConfigError, match="success_margin_m"):
         TaskConfig(success_margin_m=margin).validate()
+
+
+def test_for_evaluation_removes_only_the_success_margin():
+    t = TaskConfig(success_margin_m=0.005, max_steps=80, randomize_target=True)
+    assert t.for_evaluation() == TaskConfig(max_steps=80, randomize_target=True)

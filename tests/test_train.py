@@ -477,3 +477,15 @@ def test_a_bad_pusher_start_fraction_is_one_line(capsys):
     assert train.main(["--pusher-start-anywhere", "2", "--print-config"]) == 2
     err = capsys.readouterr().err.strip()
     assert "--pusher-start-anywhere takes the fraction" in err and len(err.splitlines()) == 1
+
+
+@pytest.mark.parametrize("margin", ["-0.001", "nan", "0.02"])
+def test_a_bad_success_margin_is_one_line(margin):
+    import subprocess
+    import sys
+
+    r = subprocess.run([sys.executable, "train.py", "--success-margin", margin, "--print-config"],
+                       cwd=pathlib.Path(__file__).resolve().parent.parent, capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode != 0 and "Traceback" not in r.stderr
+    assert "--success-margin" in r.stderr.strip().splitlines()[-1]

@@ -606,7 +606,7 @@ def build_report(args, methods: list[Method], summaries: dict, physics: str, fig
     def one(m: Method) -> dict:
         return {"checkpoint": m.spec, "method": m.name, "task": to_dict(m.task),
                 "policy_max_steps": m.policy.task.max_steps,
-                "policy_success_margin_m": getattr(m.policy.task, "success_margin_m", 0.0),
+                "policy_success_margin_m": m.policy.task.success_margin_m,
                 "objects": summaries[m.name]}
 
     if len(methods) == 1:

@@ -131,7 +131,7 @@ def _task_and_policy(checkpoint: str):
     from pushjax.training import checkpoint as ckpt
     checkpoint = resolve_checkpoint(checkpoint)  # a training run directory: its best/ (else final/, last/)
     c = ckpt.load(checkpoint)
-    task = c.config.env.task
+    task = c.config.env.task.for_evaluation()  # success at the task's radius, a training margin or not
     return task, load_policy(checkpoint, task), tuple(c.config.env.randomization.object_yaw_range_rad)
 
 

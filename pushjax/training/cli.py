@@ -36,7 +36,7 @@ from typing import Callable
 PROCESS_START = time.time()  # metrics' wall_s counts from here: imports, model load, compile, training
 
 from pushjax.cli_args import (EXIT_INTERRUPTED, EXIT_USAGE, Parser, add_object, add_out, add_seed,  # noqa: E402
-                              positive_int, seed_int)
+                              finite_nonneg_float, positive_int, seed_int)
 from pushjax.training.presets import DEFAULT_PRESET, PRESETS, UTD_ONE  # noqa: E402  (config only: no JAX)
 
 
@@ -158,9 +158,9 @@ def parser() -> argparse.ArgumentParser:
                         "worse than hovering, for families of shapes with long lever arms)")
     t.add_argument("--success-bonus", type=float,
                    help="reward on the step that reaches the target (paper: none, 0; fast preset: see README)")
-    t.add_argument("--success-margin", type=float, metavar="M",
-                   help="end training episodes as successes only within the 2 cm radius less M metres (paper: "
-                        "0), so the policy aims inside the radius; eval.py and deploy still judge at 2 cm")
+    t.add_argument("--success-margin", type=finite_nonneg_float, metavar="M",
+                   help="end training episodes as successes only within the success radius (2 cm) less M metres "
+                        "(paper: 0; e.g. 0.005), so the policy aims inside it; eval.py and deploy judge at the radius")
     t.add_argument("--randomize-target", action="store_true", default=None,
                    help="a new target per episode over the table region of TaskConfig.target_*_range_m; "
                         "the observation then ends with the target [tx, ty] (9 values)")
