@@ -130,14 +130,15 @@ class TaskConfig:
     success_bonus: float = 0.0               # the paper has none
     # Training only, our addition, off by default (0 = the paper): an episode ends as a success
     # only within ``success_radius_m - success_margin_m`` (m) of the target, so that the learner
-    # aims inside the 2 cm radius instead of at its edge. Why: the family policies' time-outs on
-    # the evaluation's T's and irregular shapes end 2.1-3.3 cm from the target with the pusher
-    # at rest beside the object (BENCHMARKS.md, nineteenth and twenty-third sessions): the
-    # critic's value flattens toward the terminal one near the radius, so the last centimetre
-    # is worth little to the actor. eval.py and the robot loop always judge success at
-    # ``success_radius_m`` (the policy's margin is set to 0 when it is loaded for evaluation and
-    # recorded as the report's ``policy_success_margin_m``); the learner's own per-epoch
-    # evaluation runs the training task, so it judges at the tighter radius.
+    # aims inside the 2 cm radius instead of at its edge. Why: most of the family policies'
+    # time-outs on eval07_irregular and eval09_T end 2.1-4.6 cm from the target with the object
+    # at rest, as if the radius's edge looked done. Measured (BENCHMARKS.md "A tighter training
+    # radius", 5 mm, two seeds): alone, level from the home start and no fewer stalls; with
+    # eval.py --explore-when-stalled, more of the stalls break than without the margin
+    # (``checkpoints/contact_family_anywhere`` trained with it). eval.py and the robot loop
+    # always judge success at ``success_radius_m`` (``for_evaluation``; eval reports record the
+    # policy's margin as ``policy_success_margin_m``); the learner's own per-epoch evaluation
+    # runs the training task, so it judges at the tighter radius.
     success_margin_m: float = 0.0
     # Potential-based progress shaping (Ng et al., 1999), our addition, off by default:
     # + k * (d2_prev - gamma * d2) per step with Phi(s) = -k * d2 and Phi(terminal) = 0.
