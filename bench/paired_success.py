@@ -7,10 +7,11 @@ only the base solved, and McNemar's exact two-sided p-value for "they succeed eq
 (``pushjax.evaluation.stats``). Paired counts are far more sensitive than two success rates side by
 side (on 200 episodes, 0.91 vs 0.93 is well inside either rate's 95 % interval).
 
-    python bench/paired_success.py docs/generalization/family_ft30_table1phys_200/report.json \\
-        docs/generalization/cpu20-broad-bc10_e05_table1phys_200/report.json
+    python bench/paired_success.py docs/generalization/family_ft30_table1phys_200/report.json.gz \\
+        docs/generalization/cpu20-broad-bc10_e05_table1phys_200/report.json.gz
 
-Each report must come from a single-policy ``eval.py --json`` run. The reports must agree on every
+Each report must come from a single-policy ``eval.py --json`` run (``.json`` or gzip-compressed
+``.json.gz``, as the reports under docs/generalization are). The reports must agree on every
 setting that defines the episodes (``PAIRING_KEYS`` and every task field, the step limit used among them, but
 the reward's and the observation's, ``UNPAIRED_TASK_FIELDS``); a setting only one report records,
 or neither (reports older than the setting), is named as unchecked. Objects are matched by name
@@ -21,13 +22,13 @@ number of objects for Bonferroni).
 from __future__ import annotations
 
 import argparse
-import json
 import pathlib
 import sys
 
 REPO = pathlib.Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
+from pushjax.atomic import read_json  # noqa: E402
 from pushjax.evaluation.stats import mcnemar_exact  # noqa: E402
 
 # report settings that change which episodes are played; two reports pair only if these agree
@@ -46,9 +47,9 @@ class ReportError(Exception):
 
 def load_report(path: str) -> dict:
     try:
-        report = json.loads(pathlib.Path(path).read_text())
-    except (OSError, json.JSONDecodeError) as exc:
-        raise ReportError(f"{path}: cannot read it as a JSON report ({exc.__class__.__name__})") from None
+        report = read_json(path)
+    except (OSError, EOFError, ValueError) as exc:
+        raise ReportError(f"{path}: cannot read it as a JSON report ({exc.__class__.__name__}: {exc})") from None
     if report.get("compare"):
         raise ReportError(f"{path}: a --compare report; give single-policy reports (eval.py --checkpoint ... --json)")
     if not isinstance(report.get("objects"), dict) or not isinstance(report.get("task"), dict):

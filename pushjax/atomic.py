@@ -1,10 +1,13 @@
-"""Atomic file writes: a temporary file in the same directory, fsync, then rename."""
+"""Atomic file writes (a temporary file in the same directory, fsync, then rename), and JSON
+files that may be gzip-compressed (``*.json.gz``: evaluation reports shrink about tenfold)."""
 from __future__ import annotations
 
+import gzip
 import json
 import os
 import pathlib
 import tempfile
+import zlib
 
 
 def atomic_write(path: str | os.PathLike, data: bytes) -> None:
@@ -24,4 +27,22 @@ def atomic_write(path: str | os.PathLike, data: bytes) -> None:
 
 
 def atomic_write_json(path: str | os.PathLike, obj) -> None:
-    atomic_write(path, (json.dumps(obj, indent=2, allow_nan=False) + "\n").encode())
+    """``obj`` as indented JSON; gzip-compressed when ``path`` ends in ``.gz`` (no file name or
+    time in the gzip header, so the same object always gives the same bytes)."""
+    data = (json.dumps(obj, indent=2, allow_nan=False) + "\n").encode()
+    if str(path).endswith(".gz"):
+        data = gzip.compress(data, compresslevel=9, mtime=0)
+    atomic_write(path, data)
+
+
+def read_json(path: str | os.PathLike):
+    """The JSON value in ``path``, gzip-compressed or not (told by its first two bytes, not its
+    name). Raises OSError (missing, unreadable, or a broken gzip stream), EOFError (a truncated
+    gzip stream) or ValueError (not JSON)."""
+    raw = pathlib.Path(path).read_bytes()
+    if raw[:2] == b"\x1f\x8b":
+        try:
+            raw = gzip.decompress(raw)
+        except zlib.error as exc:  # a corrupt deflate stream: report it as the file's fault
+            raise OSError(f"{path}: corrupt gzip data ({exc})") from None
+    return json.loads(raw)

@@ -527,6 +527,20 @@ def test_an_earlier_partial_file_is_kept_without_overwrite(tmp_path, capsys):
     assert part.read_text() == '{"partial": true}'
 
 
+def test_a_json_gz_report_is_gzip_compressed_and_its_partial_file_is_plain(tmp_path, monkeypatch):
+    from pushjax.atomic import read_json
+    from pushjax.evaluation import cli
+
+    written, write = [], cli.write_partial
+    monkeypatch.setattr(cli, "write_partial", lambda path, *a: written.append(path) or write(path, *a))
+    js = tmp_path / "r.json.gz"
+    assert main(["--policy", "scripted", "--objects", "block", "--episodes", "1", "--quiet",
+                 "--json", str(js), "--no-figures"]) == 0
+    assert js.read_bytes()[:2] == b"\x1f\x8b"
+    assert read_json(js)["objects"]["block"]["episodes"] == 1
+    assert written == [tmp_path / "r.partial.json"]
+
+
 @pytest.mark.parametrize("where", ["json", "out", "neither"])
 def test_a_finished_evaluation_removes_its_partial_file(tmp_path, monkeypatch, where):
     from pushjax.evaluation import cli

@@ -12,12 +12,12 @@ _SPEC = importlib.util.spec_from_file_location("paired_success", ROOT / "bench" 
 paired = importlib.util.module_from_spec(_SPEC)
 _SPEC.loader.exec_module(paired)
 
-SHIPPED = ROOT / "docs" / "generalization" / "cpu20-broad-bc10_e05_table1phys_200" / "report.json"
+SHIPPED = ROOT / "docs" / "generalization" / "cpu20-broad-bc10_e05_table1phys_200" / "report.json.gz"
 
 
 @pytest.fixture(scope="module")
 def real():
-    return json.loads(SHIPPED.read_text())
+    return paired.load_report(str(SHIPPED))
 
 
 def _with(report, successes):
@@ -106,6 +106,25 @@ def test_a_missing_file_gives_a_one_line_error(tmp_path, capsys):
     with pytest.raises(SystemExit):
         paired.main([str(tmp_path / "none.json"), str(tmp_path / "none.json")])
     assert "cannot read" in capsys.readouterr().err
+
+
+def test_a_plain_and_a_gzip_copy_of_a_report_load_the_same(real, tmp_path):
+    plain = tmp_path / "r.json"
+    plain.write_text(json.dumps(real))
+    assert paired.load_report(str(plain)) == real
+
+
+@pytest.mark.parametrize("damage", ["truncated", "corrupt"])
+def test_a_damaged_gzip_report_gives_a_one_line_error(tmp_path, capsys, damage):
+    raw = SHIPPED.read_bytes()
+    bad = raw[: len(raw) // 2] if damage == "truncated" else raw[:20] + bytes(200) + raw[220:]
+    f = tmp_path / "r.json.gz"
+    f.write_bytes(bad)
+    with pytest.raises(SystemExit) as exc:
+        paired.main([str(f), str(SHIPPED)])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert "cannot read" in err.strip().splitlines()[-1] and "Traceback" not in err
 
 
 def test_a_p_value_below_a_thousandth_is_not_printed_as_zero():

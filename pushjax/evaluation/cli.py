@@ -108,7 +108,8 @@ def build_parser() -> argparse.ArgumentParser:
     out = p.add_argument_group("output")
     add_out(out, what="figure directory (default runs/eval-<timestamp>)")
     out.add_argument("--json", metavar="FILE",
-                     help="write the report as JSON (atomically, only on success). While the evaluation "
+                     help="write the report as JSON (atomically, only on success; gzip-compressed when FILE "
+                          "ends in .json.gz, about ten times smaller). While the evaluation "
                           "runs, each finished (policy, object) run is kept in FILE's stem + .partial.json "
                           "(without --json: partial.json in the figure directory; with --no-figures too: "
                           "nowhere), so a crash or Ctrl-C loses only the run in progress")
@@ -453,10 +454,12 @@ def _report(args, methods, results, physics, out_dir, json_path, video_path, obj
 def partial_path(json_path: pathlib.Path | None, out_dir: pathlib.Path | None) -> pathlib.Path | None:
     """Where the finished (policy, object) runs are kept while an evaluation goes on, so that an
     interrupted or crashed evaluation loses only the run it was in: ``REPORT.partial.json``
-    beside ``--json REPORT.json``, else ``partial.json`` in the figures' directory; None with
-    neither (``--no-figures`` and no ``--json``). Removed when the evaluation finishes."""
+    beside ``--json REPORT.json`` (or ``REPORT.json.gz``), else ``partial.json`` in the figures'
+    directory; None with neither (``--no-figures`` and no ``--json``). Removed when the evaluation
+    finishes."""
     if json_path is not None:
-        return json_path.with_name(json_path.stem + ".partial.json")
+        base = json_path.with_suffix("") if json_path.suffix.lower() == ".gz" else json_path
+        return base.with_name(base.stem + ".partial.json")
     return None if out_dir is None else out_dir / "partial.json"
 
 
