@@ -50,6 +50,8 @@ def load_report(path: str) -> dict:
         report = read_json(path)
     except (OSError, EOFError, ValueError) as exc:
         raise ReportError(f"{path}: cannot read it as a JSON report ({exc.__class__.__name__}: {exc})") from None
+    if not isinstance(report, dict):
+        raise ReportError(f"{path}: holds a JSON {type(report).__name__}, not an eval.py --json report")
     if report.get("compare"):
         raise ReportError(f"{path}: a --compare report; give single-policy reports (eval.py --checkpoint ... --json)")
     if not isinstance(report.get("objects"), dict) or not isinstance(report.get("task"), dict):

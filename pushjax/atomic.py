@@ -1,5 +1,5 @@
 """Atomic file writes (a temporary file in the same directory, fsync, then rename), and JSON
-files that may be gzip-compressed (``*.json.gz``: evaluation reports shrink about tenfold)."""
+files that may be gzip-compressed (``*.json.gz``: evaluation reports shrink 6-10 times)."""
 from __future__ import annotations
 
 import gzip
@@ -30,7 +30,7 @@ def atomic_write_json(path: str | os.PathLike, obj) -> None:
     """``obj`` as indented JSON; gzip-compressed when ``path`` ends in ``.gz`` (no file name or
     time in the gzip header, so the same object always gives the same bytes)."""
     data = (json.dumps(obj, indent=2, allow_nan=False) + "\n").encode()
-    if str(path).endswith(".gz"):
+    if pathlib.Path(path).suffix.lower() == ".gz":
         data = gzip.compress(data, compresslevel=9, mtime=0)
     atomic_write(path, data)
 
@@ -44,5 +44,5 @@ def read_json(path: str | os.PathLike):
         try:
             raw = gzip.decompress(raw)
         except zlib.error as exc:  # a corrupt deflate stream: report it as the file's fault
-            raise OSError(f"{path}: corrupt gzip data ({exc})") from None
+            raise OSError(f"corrupt gzip data ({exc})") from None
     return json.loads(raw)

@@ -25,12 +25,22 @@ def test_a_plain_path_is_written_as_plain_json(tmp_path):
     assert read_json(path) == OBJ
 
 
-def test_the_same_object_gives_the_same_gzip_bytes(tmp_path):
-    """No file name or time in the gzip header: re-running a report does not change its bytes."""
-    a, b = tmp_path / "a.json.gz", tmp_path / "sub_b.json.gz"
+def test_the_same_object_gives_the_same_gzip_bytes(tmp_path, monkeypatch):
+    """No time in the gzip header: re-running a report later does not change its bytes."""
+    import time
+
+    a, b = tmp_path / "a.json.gz", tmp_path / "b.json.gz"
     atomic_write_json(a, OBJ)
+    monkeypatch.setattr(time, "time", lambda: 2_000_000_000.0)  # what gzip stamps by default
     atomic_write_json(b, OBJ)
     assert a.read_bytes() == b.read_bytes()
+    assert a.read_bytes()[4:8] == bytes(4)  # MTIME field zero
+
+
+def test_an_upper_case_gz_suffix_is_compressed_too(tmp_path):
+    path = tmp_path / "R.JSON.GZ"
+    atomic_write_json(path, OBJ)
+    assert path.read_bytes()[:2] == b"\x1f\x8b"
 
 
 def test_read_json_tells_gzip_by_its_content_not_its_name(tmp_path):

@@ -531,14 +531,28 @@ def test_a_json_gz_report_is_gzip_compressed_and_its_partial_file_is_plain(tmp_p
     from pushjax.atomic import read_json
     from pushjax.evaluation import cli
 
-    written, write = [], cli.write_partial
-    monkeypatch.setattr(cli, "write_partial", lambda path, *a: written.append(path) or write(path, *a))
+    written, first_bytes, write = [], [], cli.write_partial
+
+    def spy(path, *a):
+        written.append(path)
+        n = write(path, *a)
+        first_bytes.append(path.read_bytes()[:1])
+        return n
+
+    monkeypatch.setattr(cli, "write_partial", spy)
     js = tmp_path / "r.json.gz"
     assert main(["--policy", "scripted", "--objects", "block", "--episodes", "1", "--quiet",
                  "--json", str(js), "--no-figures"]) == 0
     assert js.read_bytes()[:2] == b"\x1f\x8b"
     assert read_json(js)["objects"]["block"]["episodes"] == 1
-    assert written == [tmp_path / "r.partial.json"]
+    assert written == [tmp_path / "r.partial.json"] and first_bytes == [b"{"]  # the partial file is plain JSON
+
+
+@pytest.mark.parametrize("name", ["r.json", "r.json.gz", "r.JSON.GZ"])
+def test_the_partial_file_sits_beside_the_report_without_its_suffixes(tmp_path, name):
+    from pushjax.evaluation.cli import partial_path
+
+    assert partial_path(tmp_path / name, tmp_path / "figs") == tmp_path / "r.partial.json"
 
 
 @pytest.mark.parametrize("where", ["json", "out", "neither"])

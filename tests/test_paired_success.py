@@ -127,6 +127,15 @@ def test_a_damaged_gzip_report_gives_a_one_line_error(tmp_path, capsys, damage):
     assert "cannot read" in err.strip().splitlines()[-1] and "Traceback" not in err
 
 
+def test_json_that_is_not_an_object_gives_a_one_line_error(tmp_path, capsys):
+    f = tmp_path / "r.json"
+    f.write_text("[1]")
+    with pytest.raises(SystemExit):
+        paired.main([str(f), str(SHIPPED)])
+    err = capsys.readouterr().err
+    assert "not an eval.py --json report" in err.strip().splitlines()[-1] and "Traceback" not in err
+
+
 def test_a_p_value_below_a_thousandth_is_not_printed_as_zero():
     assert paired._p(paired.mcnemar_exact(139, 40)) == "<0.001"
     assert paired._p(0.0205) == "0.021"

@@ -109,8 +109,8 @@ def build_parser() -> argparse.ArgumentParser:
     add_out(out, what="figure directory (default runs/eval-<timestamp>)")
     out.add_argument("--json", metavar="FILE",
                      help="write the report as JSON (atomically, only on success; gzip-compressed when FILE "
-                          "ends in .json.gz, about ten times smaller). While the evaluation "
-                          "runs, each finished (policy, object) run is kept in FILE's stem + .partial.json "
+                          "ends in .json.gz, 6-10 times smaller). While the evaluation runs, each finished "
+                          "(policy, object) run is kept in FILE without .json / .json.gz, + .partial.json "
                           "(without --json: partial.json in the figure directory; with --no-figures too: "
                           "nowhere), so a crash or Ctrl-C loses only the run in progress")
     out.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
