@@ -1,0 +1,84 @@
+"""One policy's success per object, pooled over evaluation reports that differ only in ``--seed``.
+
+A selection rule that needs more episodes than one report holds (NOTES.md: "200 episodes per shape,
+``--seed 0`` and ``--seed 1``") pools the per-episode successes of several ``eval.py --json``
+reports of the same checkpoint: per object, successes / episodes over all of them, then the mean
+over objects and the lowest object.
+
+    python bench/pooled_success.py \\
+        docs/generalization/cpu24-m5-s1_e04_explore_val_large_100/report.json.gz \\
+        docs/generalization/cpu24-m5-s1_e04_explore_val_large_100_seed1/report.json.gz
+
+The reports must name the same checkpoint, hold the same objects and agree on every setting that
+defines the episodes (``bench/paired_success.py``'s pairing settings) but the seed, and their
+seeds must differ (the same seed replays the same episodes, which would count them twice).
+Reports may be plain ``.json`` or gzip-compressed ``.json.gz``.
+"""
+from __future__ import annotations
+
+import argparse
+import pathlib
+import sys
+from fractions import Fraction
+
+BENCH = pathlib.Path(__file__).resolve().parent
+sys.path.insert(0, str(BENCH))
+
+from paired_success import ReportError, _episodes, _settings, load_report  # noqa: E402
+
+
+def pooled(reports: list[tuple[str, dict]]) -> dict[str, tuple[int, int]]:
+    """(successes, episodes) per object over ``reports`` ((path, report) pairs), in the first
+    report's object order. ReportError if they are not the same policy on different seeds of the
+    same episodes."""
+    (first_path, first), *rest = reports
+    base = {k: v for k, v in _settings(first).items() if k != "seed"}
+    seeds = {first.get("seed"): first_path}
+    for path, rep in rest:
+        if rep.get("checkpoint") != first.get("checkpoint"):
+            raise ReportError(f"{path}: checkpoint {rep.get('checkpoint')!r}, but {first_path} has "
+                              f"{first.get('checkpoint')!r}; pool reports of one policy")
+        other = {k: v for k, v in _settings(rep).items() if k != "seed"}
+        for key in base.keys() & other.keys():
+            if base[key] != other[key]:
+                raise ReportError(f"{path}: {key} is {other[key]!r}, but {first_path} has {base[key]!r}; "
+                                  "only the seed may differ")
+        if rep.get("seed") in seeds:
+            raise ReportError(f"{path}: seed {rep.get('seed')} again (as {seeds[rep.get('seed')]}): "
+                              "its episodes would count twice")
+        seeds[rep.get("seed")] = path
+        if set(rep["objects"]) != set(first["objects"]):
+            diff = sorted(set(rep["objects"]) ^ set(first["objects"]))
+            raise ReportError(f"{path}: other objects than {first_path} ({', '.join(diff)})")
+    out = {}
+    for name in first["objects"]:
+        eps = [s for _, rep in reports for s in _episodes(name, rep["objects"][name])]
+        out[name] = (sum(eps), len(eps))
+    return out
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("reports", nargs="+", help="eval.py --json reports of one checkpoint, one per --seed")
+    args = p.parse_args(argv)
+    try:
+        reports = [(path, load_report(path)) for path in args.reports]
+        rows = pooled(reports)
+    except ReportError as exc:
+        p.error(str(exc))
+    first = reports[0][1]
+    print(f"{first.get('checkpoint')}: {len(reports)} reports, seeds "
+          f"{', '.join(str(r.get('seed')) for _, r in reports)}")
+    print(f"  {'object':18s} {'successes':>10s} {'rate':>6s}")
+    for name, (s, n) in rows.items():
+        print(f"  {name:18s} {f'{s}/{n}':>10s} {s / n:6.3f}")
+    rates = {name: Fraction(s, n) for name, (s, n) in rows.items()}  # exact: equal counts print alike
+    low = min(rates, key=rates.get)
+    total_s, total_n = sum(s for s, _ in rows.values()), sum(n for _, n in rows.values())
+    print(f"  mean {float(sum(rates.values()) / len(rates)):.4f} ({total_s} of {total_n} episodes), "
+          f"lowest {float(rates[low]):.3f} ({low})")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

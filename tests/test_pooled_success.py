@@ -1,0 +1,85 @@
+"""bench/pooled_success.py: one policy's per-object success pooled over reports of other seeds.
+The reports here are a shipped eval.py report (its real layout) with fields changed."""
+import copy
+import importlib.util
+import json
+import pathlib
+
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+_SPEC = importlib.util.spec_from_file_location("pooled_success", ROOT / "bench" / "pooled_success.py")
+pooled = importlib.util.module_from_spec(_SPEC)
+_SPEC.loader.exec_module(pooled)
+
+SHIPPED = ROOT / "docs" / "generalization" / "cpu20-broad-bc10_e05_table1phys_200" / "report.json.gz"
+
+
+@pytest.fixture(scope="module")
+def real():
+    return pooled.load_report(str(SHIPPED))
+
+
+def _seeded(report, seed, successes=None):
+    r = copy.deepcopy(report)
+    r["seed"] = seed
+    if successes is not None:
+        for name, obj in r["objects"].items():
+            obj["per_episode"] = [{**e, "success": s} for e, s in zip(obj["per_episode"], successes[name])]
+    return r
+
+
+def test_successes_are_summed_over_the_reports(real):
+    names = list(real["objects"])
+    n = len(real["objects"][names[0]]["per_episode"])
+    a = _seeded(real, 0, {k: [True] * n for k in names})
+    b = _seeded(real, 1, {k: [i < n // 2 for i in range(n)] for k in names})
+    rows = pooled.pooled([("a", a), ("b", b)])
+    assert list(rows) == names
+    assert rows[names[0]] == (n + n // 2, 2 * n)
+
+
+def test_reports_of_another_checkpoint_are_refused(real):
+    other = _seeded(real, 1)
+    other["checkpoint"] = "runs/elsewhere/final"
+    with pytest.raises(pooled.ReportError, match="one policy"):
+        pooled.pooled([("a", _seeded(real, 0)), ("b", other)])
+
+
+def test_the_same_seed_twice_is_refused(real):
+    with pytest.raises(pooled.ReportError, match="count twice"):
+        pooled.pooled([("a", _seeded(real, 0)), ("b", _seeded(real, 0))])
+
+
+def test_another_episode_setting_is_refused(real):
+    other = _seeded(real, 1)
+    other["episodes_per_object"] = 7
+    with pytest.raises(pooled.ReportError, match="only the seed may differ"):
+        pooled.pooled([("a", _seeded(real, 0)), ("b", other)])
+
+
+def test_other_objects_are_refused(real):
+    other = _seeded(real, 1)
+    other["objects"] = {"elsewhere": other["objects"]["eval09_T"]}
+    with pytest.raises(pooled.ReportError, match="other objects"):
+        pooled.pooled([("a", _seeded(real, 0)), ("b", other)])
+
+
+def test_the_cli_prints_the_totals_and_names_the_lowest(real, tmp_path, capsys):
+    for seed in (0, 1):
+        (tmp_path / f"r{seed}.json").write_text(json.dumps(_seeded(real, seed)))
+    assert pooled.main([str(tmp_path / "r0.json"), str(tmp_path / "r1.json")]) == 0
+    out = capsys.readouterr().out.strip().splitlines()
+    rates = {k: v["success_rate"] for k, v in real["objects"].items()}
+    low = min(rates, key=rates.get)
+    assert out[-1].endswith(f"lowest {rates[low]:.3f} ({low})")
+    total = sum(v["successes"] for v in real["objects"].values())
+    assert f"({2 * total} of {2 * sum(v['episodes'] for v in real['objects'].values())} episodes)" in out[-1]
+
+
+def test_a_bad_file_gives_a_one_line_error(tmp_path, capsys):
+    with pytest.raises(SystemExit) as exc:
+        pooled.main([str(tmp_path / "none.json"), str(SHIPPED)])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert "cannot read" in err.strip().splitlines()[-1] and "Traceback" not in err
