@@ -83,6 +83,11 @@ class ShapeFamily:
     # toppled in 100 / 95 % of episodes (success 0.00 / 0.20); eval02_irregular, 4.6 mm -> 10 %
     # (success 1.00). 0: no limit.
     min_com_margin_m: float = 0.0
+    # Irregular polygons squashed across: the footprint's y scaled by a factor drawn from this
+    # range (before the hull is centred and the CoM offset drawn), so that a family holds narrow
+    # irregulars (slivers) on purpose, not only by the rare clustering of random angles. (1, 1):
+    # no squash and no draw, so the families without it keep their shapes.
+    irregular_squash: tuple[float, float] = (1.0, 1.0)
     # The family's random stream (np.random.default_rng([seed, stream])): fixed per family, so
     # that adding a family never changes another's shapes (earlier runs name them). train-stable
     # shares train-stratified's on purpose: the same shapes, less the ones that topple.
@@ -113,6 +118,18 @@ FAMILIES = {
                                polygon_sides=(3, 7), polygon_radius_m=(0.029, 0.048), irregular_jitter=0.25,
                                arm_length_m=(0.05, 0.095), arm_width_m=(0.023, 0.038), com_offset_m=0.0125,
                                stratified=True, stream=3, min_com_margin_m=0.005),
+    # train-broad's ranges with narrow irregulars on purpose (y squashed to 0.4-1.0: 2-4 cm wide
+    # slivers like eval02_irregular, 2.3 cm), whose CoM may come within 2 mm of the footprint's
+    # edge, so that they topple when pushed the wrong way; draws that would fall over untouched
+    # (CoM outside the hull) or closer than 2 mm are drawn again. Added in the twenty-fourth
+    # session (2026-12-18): every train-broad irregular is >= 4 cm wide with a >= 9 mm margin, and
+    # eval02_irregular (the lowest evaluation shape of every family policy, toppled in ~12 % of
+    # episodes) is neither. Its own stream; untrained so far.
+    "train-slivers": ShapeFamily(kinds=KINDS, box_aspect=(1.0, 2.75), footprint_area_m2=(0.0022, 0.0055),
+                                 polygon_sides=(3, 7), polygon_radius_m=(0.029, 0.048), irregular_jitter=0.25,
+                                 arm_length_m=(0.05, 0.095), arm_width_m=(0.023, 0.038), com_offset_m=0.0125,
+                                 stratified=True, stream=4, min_com_margin_m=0.002,
+                                 irregular_squash=(0.4, 1.0)),
     "eval": ShapeFamily(kinds=KINDS, box_aspect=(1.0, 3.0), footprint_area_m2=(0.002, 0.006),
                         polygon_sides=(3, 8), polygon_radius_m=(0.028, 0.05), irregular_jitter=0.3,
                         arm_length_m=(0.05, 0.10), arm_width_m=(0.022, 0.04), com_offset_m=0.015,
@@ -267,14 +284,21 @@ def make_shape(kind: str, rng: np.random.Generator, fam: ShapeFamily, name: str,
             n = max(n, 5)
             ang = np.sort(rng.uniform(0, 2 * math.pi, n))
             r = radius * (1 + rng.uniform(-fam.irregular_jitter, fam.irregular_jitter, n))
-        xy = convex_hull_2d(np.stack([r * np.cos(ang), r * np.sin(ang)], axis=1))
+        pts = np.stack([r * np.cos(ang), r * np.sin(ang)], axis=1)
+        squash = None
+        if kind == "irregular" and fam.irregular_squash != (1.0, 1.0):
+            squash = u(fam.irregular_squash)
+            pts[:, 1] *= squash
+        xy = convex_hull_2d(pts)
         xy = xy - xy.mean(axis=0)  # centred footprint
         if len(xy) < 3:
             raise ShapeFamilyError(f"{name}: the drawn polygon is degenerate")
         asset, geom = _prism_mesh(name, xy)
         inertial, off = _inertial(rng, fam, NOMINAL_MASS_KG, radius)
-        return Shape(name, kind, _body(name, inertial, geom, asset),
-                     {"vertices": len(xy), "radius_m": radius, "com_offset_m": off, **_footprint_params([xy], off)})
+        params = {"vertices": len(xy), "radius_m": radius, "com_offset_m": off, **_footprint_params([xy], off)}
+        if squash is not None:
+            params["squash"] = squash
+        return Shape(name, kind, _body(name, inertial, geom, asset), params)
     if kind in ("L", "T"):
         length, width = u(main(fam.arm_length_m)), u(rev(fam.arm_width_m))
         hw, hl = width / 2, length / 2

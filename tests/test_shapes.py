@@ -162,7 +162,7 @@ def test_unknown_family_is_a_one_line_error(capsys, tmp_path):
     assert e.value.code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "invalid choice: 'blobs'" in err[0]
-    assert "'train', 'train-stratified', 'train-stable', 'train-broad', 'eval'" in err[0]
+    assert "'train', 'train-stratified', 'train-stable', 'train-broad', 'train-slivers', 'eval'" in err[0]
     with pytest.raises(shapes.ShapeFamilyError, match="unknown object family 'blobs'"):
         shapes.family("blobs")
 
@@ -224,6 +224,33 @@ def test_train_stable_shapes_rest_on_the_table(tmp_path):
     drawn = shapes.generate("train-stable", 30, 2)
     s = drawn[27]
     assert s.kind == "irregular" and shapes.generate("train-stratified", 30, 2)[27].params["com_margin_m"] < 0
+    (path,) = shapes.write([s], tmp_path)
+    _, d, b, z0 = settle(path, 400)  # 2 s untouched
+    assert abs(d.xipos[b, 2] - z0) < 2e-3 and d.xmat[b, 8] > 0.99
+
+
+def test_train_slivers_holds_narrow_irregulars_that_do_not_fall_over_untouched():
+    drawn = shapes.generate("train-slivers", 30, 0)
+    irregular = [s for s in drawn if s.kind == "irregular"]
+    # eval02_irregular, the lowest evaluation shape: 2.3 cm wide, CoM 4.6 mm from the edge
+    assert sum(s.params["min_width_m"] < 0.035 and s.params["com_margin_m"] < 0.005 for s in irregular) >= 2
+    assert min(s.params["com_margin_m"] for s in drawn) >= shapes.FAMILIES["train-slivers"].min_com_margin_m
+    lo, hi = shapes.FAMILIES["train-slivers"].irregular_squash
+    assert all(lo <= s.params["squash"] <= hi for s in irregular)
+    assert all("squash" not in s.params for s in drawn if s.kind != "irregular")
+
+
+def test_families_without_a_squash_draw_no_squash():
+    """The squash draw happens only where a family asks for it: the others' shapes and
+    shapes.json stay as earlier runs trained on them."""
+    for name in ("train", "train-stratified", "train-stable", "train-broad", "eval"):
+        assert shapes.FAMILIES[name].irregular_squash == (1.0, 1.0)
+        assert all("squash" not in s.params for s in shapes.generate(name, 10, 0))
+
+
+def test_the_narrowest_train_slivers_shape_rests_on_the_table(tmp_path):
+    s = min((s for s in shapes.generate("train-slivers", 30, 0) if s.kind == "irregular"),
+            key=lambda s: s.params["com_margin_m"])
     (path,) = shapes.write([s], tmp_path)
     _, d, b, z0 = settle(path, 400)  # 2 s untouched
     assert abs(d.xipos[b, 2] - z0) < 2e-3 and d.xmat[b, 8] > 0.99
