@@ -1,18 +1,13 @@
 """bench/pooled_success.py: one policy's per-object success pooled over reports of other seeds.
 The reports here are a shipped eval.py report (its real layout) with fields changed."""
 import copy
-import importlib.util
 import json
-import pathlib
 
 import pytest
+from bench_scripts import SHIPPED_REPORT as SHIPPED
+from bench_scripts import load_script
 
-ROOT = pathlib.Path(__file__).resolve().parent.parent
-_SPEC = importlib.util.spec_from_file_location("pooled_success", ROOT / "bench" / "pooled_success.py")
-pooled = importlib.util.module_from_spec(_SPEC)
-_SPEC.loader.exec_module(pooled)
-
-SHIPPED = ROOT / "docs" / "generalization" / "cpu20-broad-bc10_e05_table1phys_200" / "report.json.gz"
+pooled = load_script("pooled_success")
 
 
 @pytest.fixture(scope="module")

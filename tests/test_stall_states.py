@@ -1,17 +1,12 @@
 """bench/stall_states.py's class for a stalled episode: pinned at the workspace clip, never
 pushed, or ended near the object or away from it."""
-import importlib.util
-import pathlib
-
 import numpy as np
 import pytest
+from bench_scripts import load_script
 
 from pushjax.config import TaskConfig
 
-_SPEC = importlib.util.spec_from_file_location(
-    "stall_states", pathlib.Path(__file__).resolve().parent.parent / "bench" / "stall_states.py")
-stall_states = importlib.util.module_from_spec(_SPEC)
-_SPEC.loader.exec_module(stall_states)
+stall_states = load_script("stall_states")
 
 # a workspace unlike the default, so only the pusher's own clip (ee_*_range_m) can say "edge"
 TASK = TaskConfig(ee_x_range_m=(0.35, 0.65), ee_y_range_m=(-0.25, 0.35))
