@@ -9,9 +9,9 @@ over objects and the lowest object.
         docs/generalization/cpu24-m5-s1_e04_explore_val_large_100/report.json.gz \\
         docs/generalization/cpu24-m5-s1_e04_explore_val_large_100_seed1/report.json.gz
 
-The reports must name the same checkpoint, hold the same objects and agree on every setting that
-defines the episodes (``bench/paired_success.py``'s pairing settings) but the seed, and their
-seeds must differ (the same seed replays the same episodes, which would count them twice).
+The reports must name the same checkpoint, hold the same objects, agree on ``--explore-when-stalled``
+and on every setting that defines the episodes (``bench/paired_success.py``'s pairing settings,
+recorded by all of them) but the seed, and their seeds must differ (the same seed replays the same episodes, which would count them twice).
 Reports may be plain ``.json`` or gzip-compressed ``.json.gz``.
 """
 from __future__ import annotations
@@ -33,11 +33,21 @@ def pooled(reports: list[tuple[str, dict]]) -> dict[str, tuple[int, int]]:
     same episodes."""
     (first_path, first), *rest = reports
     base = {k: v for k, v in _settings(first).items() if k != "seed"}
-    seeds = {first.get("seed"): first_path}
+    for path, rep in reports:
+        if not isinstance(rep.get("seed"), int) or isinstance(rep.get("seed"), bool):
+            raise ReportError(f"{path}: records no seed; cannot tell its episodes from the others'")
+    seeds = {first["seed"]: first_path}
     for path, rep in rest:
         if rep.get("checkpoint") != first.get("checkpoint"):
             raise ReportError(f"{path}: checkpoint {rep.get('checkpoint')!r}, but {first_path} has "
                               f"{first.get('checkpoint')!r}; pool reports of one policy")
+        if rep.get("explore_when_stalled") != first.get("explore_when_stalled"):
+            raise ReportError(f"{path}: explore_when_stalled is {rep.get('explore_when_stalled')!r}, but "
+                              f"{first_path} has {first.get('explore_when_stalled')!r}: another behaviour")
+        missing = sorted((_settings(first).keys() ^ _settings(rep).keys()) - {"seed"})
+        if missing:
+            raise ReportError(f"{path}: {', '.join(missing)} recorded by only one of it and {first_path}, "
+                              "so the episodes cannot be checked to agree")
         other = {k: v for k, v in _settings(rep).items() if k != "seed"}
         for key in base.keys() & other.keys():
             if base[key] != other[key]:
@@ -59,8 +69,10 @@ def pooled(reports: list[tuple[str, dict]]) -> dict[str, tuple[int, int]]:
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("reports", nargs="+", help="eval.py --json reports of one checkpoint, one per --seed")
+    p.add_argument("reports", nargs="+", help="eval.py --json reports of one checkpoint, one per --seed (two or more)")
     args = p.parse_args(argv)
+    if len(args.reports) < 2:
+        p.error("give two or more reports to pool (one report's rates are in eval.py's own output)")
     try:
         reports = [(path, load_report(path)) for path in args.reports]
         rows = pooled(reports)

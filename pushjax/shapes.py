@@ -18,7 +18,9 @@ ranges, each kind's sizes spread over them (``ShapeFamily.stratified``); ``train
 ``train-stratified`` with every shape that topples (its CoM within ``min_com_margin_m`` of its
 footprint's edge: irregular slivers) drawn again, the recommended one; ``train-broad`` is
 stratified with the same tipping limit from broader ranges still inside eval's (every size range,
-the CoM offset and the jitter; L's and T's longer and thinner); ``eval`` from wider ones
+the CoM offset and the jitter; L's and T's longer and thinner); ``train-slivers`` is
+``train-broad``'s ranges with irregulars squashed across (``irregular_squash``) into narrow
+slivers that may topple (tipping limit 2 mm); ``eval`` from wider ones
 (longer, thinner, more sides, larger CoM offsets) with another seed, so an evaluation set is never
 a training draw; ``mjcf/objects/eval_set`` is ``eval`` seed 1, ``mjcf/objects/val_set`` (a
 validation set for choosing checkpoints, so that the evaluation set stays unseen) ``eval`` seed 3
@@ -118,13 +120,17 @@ FAMILIES = {
                                polygon_sides=(3, 7), polygon_radius_m=(0.029, 0.048), irregular_jitter=0.25,
                                arm_length_m=(0.05, 0.095), arm_width_m=(0.023, 0.038), com_offset_m=0.0125,
                                stratified=True, stream=3, min_com_margin_m=0.005),
-    # train-broad's ranges with narrow irregulars on purpose (y squashed to 0.4-1.0: 2-4 cm wide
-    # slivers like eval02_irregular, 2.3 cm), whose CoM may come within 2 mm of the footprint's
-    # edge, so that they topple when pushed the wrong way; draws that would fall over untouched
-    # (CoM outside the hull) or closer than 2 mm are drawn again. Added in the twenty-fourth
-    # session (2026-12-18): every train-broad irregular is >= 4 cm wide with a >= 9 mm margin, and
-    # eval02_irregular (the lowest evaluation shape of every family policy, toppled in ~12 % of
-    # episodes) is neither. Its own stream; untrained so far.
+    # train-broad's ranges with narrow irregulars on purpose (y squashed by 0.4-1.0; over 200
+    # seeds x 30 shapes the irregulars are 0.8-9.0 cm wide, median 3.6 cm; seed 0: 2.3-5.3 cm, two
+    # of six under 3.5 cm with margins under 5 mm, like eval02_irregular's 2.3 cm / 4.6 mm), whose
+    # CoM may come within 2 mm of the footprint's edge, so that they topple when pushed the wrong
+    # way; draws that would fall over untouched (CoM outside the hull) or closer than 2 mm are
+    # drawn again. Added in the twenty-fourth session (2026-12-18): train-broad's irregulars (seed
+    # 0, 30 shapes) are all >= 4.0 cm wide with >= 9.0 mm margins, and eval02_irregular (the lowest
+    # evaluation shape of every family policy, toppled in ~12 % of episodes) is neither. Its
+    # inertia is the unsquashed solid's (``_inertial``, as every irregular's): for the narrowest
+    # draws 3.5-4.2x the mesh's about the long axis (eval02_irregular: 2.5x), so a topple starts
+    # slower than a real sliver's. Its own stream.
     "train-slivers": ShapeFamily(kinds=KINDS, box_aspect=(1.0, 2.75), footprint_area_m2=(0.0022, 0.0055),
                                  polygon_sides=(3, 7), polygon_radius_m=(0.029, 0.048), irregular_jitter=0.25,
                                  arm_length_m=(0.05, 0.095), arm_width_m=(0.023, 0.038), com_offset_m=0.0125,

@@ -53,6 +53,35 @@ def test_another_episode_setting_is_refused(real):
         pooled.pooled([("a", _seeded(real, 0)), ("b", other)])
 
 
+def test_another_behaviour_of_the_same_checkpoint_is_refused(real):
+    other = _seeded(real, 1)
+    other["explore_when_stalled"] = not real.get("explore_when_stalled")
+    with pytest.raises(pooled.ReportError, match="another behaviour"):
+        pooled.pooled([("a", _seeded(real, 0)), ("b", other)])
+
+
+def test_a_setting_only_one_report_records_is_refused(real):
+    other = _seeded(real, 1)
+    del other["episodes_per_object"]
+    with pytest.raises(pooled.ReportError, match="episodes_per_object recorded by only one"):
+        pooled.pooled([("a", _seeded(real, 0)), ("b", other)])
+
+
+@pytest.mark.parametrize("seed", [None, "0", True])
+def test_a_report_without_an_integer_seed_is_refused(real, seed):
+    other = _seeded(real, 1)
+    other["seed"] = seed
+    with pytest.raises(pooled.ReportError, match="records no seed"):
+        pooled.pooled([("a", _seeded(real, 0)), ("b", other)])
+
+
+def test_one_report_alone_is_a_one_line_error(capsys):
+    with pytest.raises(SystemExit) as exc:
+        pooled.main([str(SHIPPED)])
+    assert exc.value.code == 2
+    assert "two or more reports" in capsys.readouterr().err.strip().splitlines()[-1]
+
+
 def test_other_objects_are_refused(real):
     other = _seeded(real, 1)
     other["objects"] = {"elsewhere": other["objects"]["eval09_T"]}
