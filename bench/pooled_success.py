@@ -11,7 +11,8 @@ over objects and the lowest object.
 
 The reports must name the same checkpoint, hold the same objects, agree on ``--explore-when-stalled``
 and on every setting that defines the episodes (``bench/paired_success.py``'s pairing settings,
-recorded by all of them) but the seed, and their seeds must differ (the same seed replays the same episodes, which would count them twice).
+recorded by all of them) but the seed, and their seeds must differ (the same seed replays the
+same episodes, which would count them twice).
 Reports may be plain ``.json`` or gzip-compressed ``.json.gz``.
 """
 from __future__ import annotations
@@ -32,11 +33,11 @@ def pooled(reports: list[tuple[str, dict]]) -> dict[str, tuple[int, int]]:
     report's object order. ReportError if they are not the same policy on different seeds of the
     same episodes."""
     (first_path, first), *rest = reports
-    base = {k: v for k, v in _settings(first).items() if k != "seed"}
     for path, rep in reports:
         if not isinstance(rep.get("seed"), int) or isinstance(rep.get("seed"), bool):
             raise ReportError(f"{path}: records no seed; cannot tell its episodes from the others'")
-    seeds = {first["seed"]: first_path}
+    settings = lambda rep: {k: v for k, v in _settings(rep).items() if k != "seed"}  # noqa: E731
+    base, seeds = settings(first), {first["seed"]: first_path}
     for path, rep in rest:
         if rep.get("checkpoint") != first.get("checkpoint"):
             raise ReportError(f"{path}: checkpoint {rep.get('checkpoint')!r}, but {first_path} has "
@@ -44,19 +45,18 @@ def pooled(reports: list[tuple[str, dict]]) -> dict[str, tuple[int, int]]:
         if rep.get("explore_when_stalled") != first.get("explore_when_stalled"):
             raise ReportError(f"{path}: explore_when_stalled is {rep.get('explore_when_stalled')!r}, but "
                               f"{first_path} has {first.get('explore_when_stalled')!r}: another behaviour")
-        missing = sorted((_settings(first).keys() ^ _settings(rep).keys()) - {"seed"})
-        if missing:
-            raise ReportError(f"{path}: {', '.join(missing)} recorded by only one of it and {first_path}, "
-                              "so the episodes cannot be checked to agree")
-        other = {k: v for k, v in _settings(rep).items() if k != "seed"}
-        for key in base.keys() & other.keys():
-            if base[key] != other[key]:
-                raise ReportError(f"{path}: {key} is {other[key]!r}, but {first_path} has {base[key]!r}; "
+        other = settings(rep)
+        if other.keys() != base.keys():
+            raise ReportError(f"{path}: {', '.join(sorted(other.keys() ^ base.keys()))} recorded by only one of "
+                              f"it and {first_path}, so the episodes cannot be checked to agree")
+        for key, value in base.items():
+            if other[key] != value:
+                raise ReportError(f"{path}: {key} is {other[key]!r}, but {first_path} has {value!r}; "
                                   "only the seed may differ")
-        if rep.get("seed") in seeds:
-            raise ReportError(f"{path}: seed {rep.get('seed')} again (as {seeds[rep.get('seed')]}): "
+        if rep["seed"] in seeds:
+            raise ReportError(f"{path}: seed {rep['seed']} again (as {seeds[rep['seed']]}): "
                               "its episodes would count twice")
-        seeds[rep.get("seed")] = path
+        seeds[rep["seed"]] = path
         if set(rep["objects"]) != set(first["objects"]):
             diff = sorted(set(rep["objects"]) ^ set(first["objects"]))
             raise ReportError(f"{path}: other objects than {first_path} ({', '.join(diff)})")
