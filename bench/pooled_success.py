@@ -14,6 +14,10 @@ and on every setting that defines the episodes (``bench/paired_success.py``'s pa
 recorded by all of them) but the seed, and their seeds must differ (the same seed replays the
 same episodes, which would count them twice).
 Reports may be plain ``.json`` or gzip-compressed ``.json.gz``.
+
+``--exclude NAME`` (repeatable) leaves an object out of the mean and the lowest (its row is still
+printed, marked): for a rule declared on a subset, e.g. val_large without vl12_irregular, whose
+centre of mass lies outside its hull so that it falls over before any push.
 """
 from __future__ import annotations
 
@@ -67,15 +71,36 @@ def pooled(reports: list[tuple[str, dict]]) -> dict[str, tuple[int, int]]:
     return out
 
 
+def summary(rows: dict[str, tuple[int, int]], exclude=()) -> tuple[Fraction, str, int, int]:
+    """(mean rate, lowest object, successes, episodes) over ``rows`` but the objects in
+    ``exclude``; exact fractions, so equal counts compare alike. ReportError for a name in
+    ``exclude`` that ``rows`` lacks, or one that leaves nothing."""
+    unknown = sorted(set(exclude) - set(rows))
+    if unknown:
+        raise ReportError(f"--exclude {', '.join(unknown)}: no such object in the reports "
+                          f"(they hold {', '.join(rows)})")
+    kept = {name: sc for name, sc in rows.items() if name not in exclude}
+    if not kept:
+        raise ReportError("--exclude leaves no object to summarize")
+    rates = {name: Fraction(s, n) for name, (s, n) in kept.items()}
+    low = min(rates, key=rates.get)
+    return (sum(rates.values()) / len(rates), low, sum(s for s, _ in kept.values()),
+            sum(n for _, n in kept.values()))
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("reports", nargs="+", help="eval.py --json reports of one checkpoint, one per --seed (two or more)")
+    p.add_argument("--exclude", action="append", default=None, metavar="NAME",
+                   help="leave this object out of the mean and the lowest (repeatable)")
     args = p.parse_args(argv)
+    exclude = tuple(args.exclude or ())
     if len(args.reports) < 2:
         p.error("give two or more reports to pool (one report's rates are in eval.py's own output)")
     try:
         reports = [(path, load_report(path)) for path in args.reports]
         rows = pooled(reports)
+        mean, low, total_s, total_n = summary(rows, exclude)
     except ReportError as exc:
         p.error(str(exc))
     first = reports[0][1]
@@ -83,12 +108,10 @@ def main(argv=None) -> int:
           f"{', '.join(str(r.get('seed')) for _, r in reports)}")
     print(f"  {'object':18s} {'successes':>10s} {'rate':>6s}")
     for name, (s, n) in rows.items():
-        print(f"  {name:18s} {f'{s}/{n}':>10s} {s / n:6.3f}")
-    rates = {name: Fraction(s, n) for name, (s, n) in rows.items()}  # exact: equal counts print alike
-    low = min(rates, key=rates.get)
-    total_s, total_n = sum(s for s, _ in rows.values()), sum(n for _, n in rows.values())
-    print(f"  mean {float(sum(rates.values()) / len(rates)):.4f} ({total_s} of {total_n} episodes), "
-          f"lowest {float(rates[low]):.3f} ({low})")
+        print(f"  {name:18s} {f'{s}/{n}':>10s} {s / n:6.3f}" + ("  (left out)" if name in exclude else ""))
+    left_out = f", without {', '.join(exclude)}" if exclude else ""
+    print(f"  mean {float(mean):.4f} ({total_s} of {total_n} episodes{left_out}), "
+          f"lowest {float(Fraction(*rows[low])):.3f} ({low})")
     return 0
 
 

@@ -107,3 +107,31 @@ def test_a_bad_file_gives_a_one_line_error(tmp_path, capsys):
     assert exc.value.code == 2
     err = capsys.readouterr().err
     assert "cannot read" in err.strip().splitlines()[-1] and "Traceback" not in err
+
+
+def test_an_excluded_object_leaves_the_mean_and_the_lowest(real, tmp_path, capsys):
+    names = list(real["objects"])
+    n = len(real["objects"][names[0]]["per_episode"])
+    worst = names[3]
+    succ = {k: [True] * n for k in names}
+    succ[worst] = [False] * n
+    for seed in (0, 1):
+        (tmp_path / f"r{seed}.json").write_text(json.dumps(_seeded(real, seed, succ)))
+    files = [str(tmp_path / "r0.json"), str(tmp_path / "r1.json")]
+    assert pooled.main(files) == 0
+    assert capsys.readouterr().out.strip().splitlines()[-1].endswith(f"lowest 0.000 ({worst})")
+    assert pooled.main(files + ["--exclude", worst]) == 0
+    out = capsys.readouterr().out.strip().splitlines()
+    assert out[-1] == (f"  mean 1.0000 ({2 * n * (len(names) - 1)} of {2 * n * (len(names) - 1)} episodes, "
+                       f"without {worst}), lowest 1.000 ({names[0]})")
+    assert any(line.split()[0] == worst and line.endswith("(left out)") for line in out)
+
+
+def test_excluding_an_unknown_object_is_a_one_line_error(real, tmp_path, capsys):
+    for seed in (0, 1):
+        (tmp_path / f"r{seed}.json").write_text(json.dumps(_seeded(real, seed)))
+    with pytest.raises(SystemExit) as exc:
+        pooled.main([str(tmp_path / "r0.json"), str(tmp_path / "r1.json"), "--exclude", "vl99_nothing"])
+    assert exc.value.code == 2
+    last = capsys.readouterr().err.strip().splitlines()[-1]
+    assert "vl99_nothing: no such object" in last
