@@ -20,7 +20,8 @@ footprint's edge: irregular slivers) drawn again, the recommended one; ``train-b
 stratified with the same tipping limit from broader ranges still inside eval's (every size range,
 the CoM offset and the jitter; L's and T's longer and thinner); ``train-slivers`` is
 ``train-broad``'s ranges with irregulars squashed across (``irregular_squash``) into narrow
-slivers that may topple (tipping limit 2 mm); ``eval`` from wider ones
+slivers that may topple (tipping limit 2 mm), ``train-slivers-inertia`` the same shapes with
+each one's own inertia (``footprint_inertia``) instead of a cube's; ``eval`` from wider ones
 (longer, thinner, more sides, larger CoM offsets) with another seed, so an evaluation set is never
 a training draw; ``mjcf/objects/eval_set`` is ``eval`` seed 1, ``mjcf/objects/val_set`` (a
 validation set for choosing checkpoints, so that the evaluation set stays unseen) ``eval`` seed 3
@@ -90,6 +91,11 @@ class ShapeFamily:
     # irregulars (slivers) on purpose, not only by the rare clustering of random angles. (1, 1):
     # no squash and no draw, so the families without it keep their shapes.
     irregular_squash: tuple[float, float] = (1.0, 1.0)
+    # The inertia tensor: False, a solid cube of the shape's size (side 2 x the circumradius /
+    # half length; every family before the twenty-fifth session, kept so that their files stay as
+    # they were); True, the uniform prism of the actual footprint (``prism_inertia``) about its
+    # centroid, off-diagonal terms included (``fullinertia``). Neither moves the drawn shapes.
+    footprint_inertia: bool = False
     # The family's random stream (np.random.default_rng([seed, stream])): fixed per family, so
     # that adding a family never changes another's shapes (earlier runs name them). train-stable
     # shares train-stratified's on purpose: the same shapes, less the ones that topple.
@@ -136,6 +142,17 @@ FAMILIES = {
                                  arm_length_m=(0.05, 0.095), arm_width_m=(0.023, 0.038), com_offset_m=0.0125,
                                  stratified=True, stream=4, min_com_margin_m=0.002,
                                  irregular_squash=(0.4, 1.0)),
+    # train-slivers' shapes exactly (its stream, so the same footprints and CoM offsets; only the
+    # names' prefix differs) with each one's own inertia (``footprint_inertia``: the uniform prism
+    # of its footprint) instead of a solid cube of its size. Added in the twenty-fifth session
+    # (2026-12-18): the cube overstates a sliver's inertia about its long axis (3.5-4.2x for the
+    # narrowest draws), so in train-slivers a topple starts slower than a real one's.
+    "train-slivers-inertia": ShapeFamily(kinds=KINDS, box_aspect=(1.0, 2.75), footprint_area_m2=(0.0022, 0.0055),
+                                         polygon_sides=(3, 7), polygon_radius_m=(0.029, 0.048),
+                                         irregular_jitter=0.25, arm_length_m=(0.05, 0.095),
+                                         arm_width_m=(0.023, 0.038), com_offset_m=0.0125, stratified=True,
+                                         stream=4, min_com_margin_m=0.002, irregular_squash=(0.4, 1.0),
+                                         footprint_inertia=True),
     "eval": ShapeFamily(kinds=KINDS, box_aspect=(1.0, 3.0), footprint_area_m2=(0.002, 0.006),
                         polygon_sides=(3, 8), polygon_radius_m=(0.028, 0.05), irregular_jitter=0.3,
                         arm_length_m=(0.05, 0.10), arm_width_m=(0.022, 0.04), com_offset_m=0.015,
@@ -157,15 +174,45 @@ def family(name: str) -> ShapeFamily:
     return FAMILIES[name]
 
 
-def _inertial(rng, fam: ShapeFamily, geoms_mass_kg: float, half_extent_m: float) -> tuple[str, tuple]:
-    """An explicit inertial with the CoM offset drawn in the table plane; inertia of a solid
-    of the object's size (a box of side 2 * half_extent), m = nominal mass."""
+def prism_inertia(pieces: list[np.ndarray], mass_kg: float, height_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """(centroid (2,) in m, inertia tensor (3, 3) in kg m^2 about it) of a uniform prism of
+    ``height_m`` and ``mass_kg`` whose footprint is the union of disjoint convex ``pieces``
+    (counter-clockwise corners, body frame, m): the polygon's area moments (Green's theorem),
+    shifted to the centroid, plus the prism's m h^2 / 12 about the horizontal axes."""
+    area, first, second = 0.0, np.zeros(2), np.zeros(3)  # second: (int x^2, int y^2, int x y) dA
+    for xy in pieces:
+        x, y = np.asarray(xy, float).T
+        x1, y1 = np.roll(x, -1), np.roll(y, -1)
+        c = x * y1 - x1 * y
+        area += c.sum() / 2
+        first += [((x + x1) * c).sum() / 6, ((y + y1) * c).sum() / 6]
+        second += [((x * x + x * x1 + x1 * x1) * c).sum() / 12, ((y * y + y * y1 + y1 * y1) * c).sum() / 12,
+                   ((x * y1 + 2 * x * y + 2 * x1 * y1 + x1 * y) * c).sum() / 24]
+    if area <= 0:
+        raise ShapeFamilyError("a footprint without area (or given clockwise) has no inertia")
+    cx, cy = first / area
+    sxx, syy, sxy = second[0] - area * cx * cx, second[1] - area * cy * cy, second[2] - area * cx * cy
+    k, hh = mass_kg / area, mass_kg * height_m ** 2 / 12
+    inertia = np.array([[k * syy + hh, -k * sxy, 0.0], [-k * sxy, k * sxx + hh, 0.0], [0.0, 0.0, k * (sxx + syy)]])
+    return np.array([cx, cy]), inertia
+
+
+def _inertial(rng, fam: ShapeFamily, geoms_mass_kg: float, half_extent_m: float,
+              pieces: list[np.ndarray]) -> tuple[str, tuple]:
+    """An explicit inertial with the CoM offset drawn in the table plane, m = nominal mass.
+    Inertia: without ``fam.footprint_inertia``, a solid of the object's size (a box of side
+    2 * half_extent); with it, the uniform prism of the footprint ``pieces`` about its centroid
+    (``prism_inertia``; the CoM offset is a non-uniform density that this does not model)."""
     off = rng.uniform(-fam.com_offset_m, fam.com_offset_m, size=2)
+    head = f'<inertial pos="{off[0]:.5f} {off[1]:.5f} 0" mass="{geoms_mass_kg}" '
+    if fam.footprint_inertia:
+        i = prism_inertia(pieces, geoms_mass_kg, 2 * HALF_HEIGHT_M)[1]
+        return (head + f'fullinertia="{i[0, 0]:.4e} {i[1, 1]:.4e} {i[2, 2]:.4e} {i[0, 1]:.4e} 0 0"/>',
+                tuple(float(v) for v in off))
     a, h = 2 * half_extent_m, 2 * HALF_HEIGHT_M
     ixx = geoms_mass_kg * (a * a + h * h) / 12
     izz = geoms_mass_kg * (2 * a * a) / 12
-    return (f'<inertial pos="{off[0]:.5f} {off[1]:.5f} 0" mass="{geoms_mass_kg}" '
-            f'diaginertia="{ixx:.3e} {ixx:.3e} {izz:.3e}"/>'), tuple(float(v) for v in off)
+    return head + f'diaginertia="{ixx:.3e} {ixx:.3e} {izz:.3e}"/>', tuple(float(v) for v in off)
 
 
 def _body(name: str, inertial: str, geoms: str, assets: str = "") -> str:
@@ -277,7 +324,7 @@ def make_shape(kind: str, rng: np.random.Generator, fam: ShapeFamily, name: str,
         aspect, area = u(main(fam.box_aspect)), u(fam.footprint_area_m2)
         short = math.sqrt(area / aspect)
         hx, hy = aspect * short / 2, short / 2
-        inertial, off = _inertial(rng, fam, NOMINAL_MASS_KG, max(hx, hy))
+        inertial, off = _inertial(rng, fam, NOMINAL_MASS_KG, max(hx, hy), [_rect(hx, hy)])
         return Shape(name, kind, _body(name, inertial, _box_geom(name, hx, hy)),
                      {"size_m": [2 * hx, 2 * hy], "com_offset_m": off, **_footprint_params([_rect(hx, hy)], off)})
     if kind in ("polygon", "irregular"):
@@ -300,7 +347,7 @@ def make_shape(kind: str, rng: np.random.Generator, fam: ShapeFamily, name: str,
         if len(xy) < 3:
             raise ShapeFamilyError(f"{name}: the drawn polygon is degenerate")
         asset, geom = _prism_mesh(name, xy)
-        inertial, off = _inertial(rng, fam, NOMINAL_MASS_KG, radius)
+        inertial, off = _inertial(rng, fam, NOMINAL_MASS_KG, radius, [xy])
         params = {"vertices": len(xy), "radius_m": radius, "com_offset_m": off, **_footprint_params([xy], off)}
         if squash is not None:
             params["squash"] = squash
@@ -313,7 +360,7 @@ def make_shape(kind: str, rng: np.random.Generator, fam: ShapeFamily, name: str,
         else:            # a bar along x at the top and a stem down from its middle
             boxes = ((hl, hw, 0.0, hl - hw), (hw, hl - hw, 0.0, -hw))
         geoms = "".join(_box_geom(f"{name}_{part}", *b) for part, b in zip("ab", boxes))
-        inertial, off = _inertial(rng, fam, NOMINAL_MASS_KG, hl)
+        inertial, off = _inertial(rng, fam, NOMINAL_MASS_KG, hl, [_rect(*b) for b in boxes])
         return Shape(name, kind, _body(name, inertial, geoms),
                      {"arm_m": length, "width_m": width, "com_offset_m": off,
                       **_footprint_params([_rect(*b) for b in boxes], off)})

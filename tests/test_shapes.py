@@ -173,7 +173,7 @@ def test_unknown_family_is_a_one_line_error(capsys, tmp_path):
     assert e.value.code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "invalid choice: 'blobs'" in err[0]
-    assert "'train', 'train-stratified', 'train-stable', 'train-broad', 'train-slivers', 'eval'" in err[0]
+    assert "'train', 'train-stratified', 'train-stable', 'train-broad', 'train-slivers', 'train-slivers-inertia', 'eval'" in err[0]
     with pytest.raises(shapes.ShapeFamilyError, match="unknown object family 'blobs'"):
         shapes.family("blobs")
 
@@ -259,8 +259,9 @@ def test_families_without_a_squash_draw_no_squash():
         assert all("squash" not in s.params for s in shapes.generate(name, 10, 0))
 
 
-def test_the_narrowest_train_slivers_shape_rests_on_the_table(tmp_path):
-    s = min((s for s in shapes.generate("train-slivers", 30, 0) if s.kind == "irregular"),
+@pytest.mark.parametrize("name", ["train-slivers", "train-slivers-inertia"])
+def test_the_narrowest_train_slivers_shape_rests_on_the_table(tmp_path, name):
+    s = min((s for s in shapes.generate(name, 30, 0) if s.kind == "irregular"),
             key=lambda s: s.params["com_margin_m"])
     (path,) = shapes.write([s], tmp_path)
     _, d, b, z0 = settle(path, 400)  # 2 s untouched
@@ -315,3 +316,54 @@ def test_train_broad_reaches_longer_and_thinner_compounds_than_train_stable():
     widths = lambda ss: min(s.params["width_m"] for s in ss if s.kind in ("L", "T"))  # noqa: E731
     assert arms(broad) > 0.09 > 0.08 >= arms(stable)
     assert widths(broad) < 0.025 <= widths(stable)
+
+
+def test_prism_inertia_of_a_box_is_the_textbook_one():
+    m, h, a, b = 0.3, 0.04, 0.05, 0.01  # an off-centre 10 x 2 cm footprint
+    c, inertia = shapes.prism_inertia([shapes._rect(a, b, 0.02, -0.01)], m, h)
+    np.testing.assert_allclose(c, [0.02, -0.01], atol=1e-12)
+    want = np.diag([m * ((2 * b) ** 2 + h * h) / 12, m * ((2 * a) ** 2 + h * h) / 12,
+                    m * ((2 * a) ** 2 + (2 * b) ** 2) / 12])
+    np.testing.assert_allclose(inertia, want, rtol=1e-9, atol=1e-15)
+
+
+def test_prism_inertia_of_a_clockwise_footprint_is_a_one_line_error():
+    with pytest.raises(shapes.ShapeFamilyError, match="no inertia"):
+        shapes.prism_inertia([shapes._rect(0.02, 0.01)[::-1]], 0.3, 0.04)
+
+
+def _body_inertia(model, body):
+    """The body's inertia tensor (3, 3) in the body frame, per kg."""
+    r = np.zeros(9)
+    mujoco.mju_quat2Mat(r, model.body_iquat[body])
+    r = r.reshape(3, 3)
+    return r @ np.diag(model.body_inertia[body]) @ r.T / model.body_mass[body]
+
+
+@pytest.mark.parametrize("kind", shapes.KINDS)
+def test_footprint_inertia_is_mujocos_own_inertia_of_the_geoms(kind):
+    """train-slivers-inertia's explicit inertia (fullinertia) is the one MuJoCo computes from the
+    shape's own geoms at uniform density (the explicit inertial removed), off-diagonal terms and
+    principal axes included; the cube's of train-slivers is not, for a narrow sliver."""
+    drawn = shapes.generate("train-slivers-inertia", 30, 0)
+    cube = shapes.generate("train-slivers", 30, 0)
+    pick = lambda ss: min((i for i, s in enumerate(ss) if s.kind == kind),  # noqa: E731
+                          key=lambda i: ss[i].params["min_width_m"])
+    i = pick(drawn)
+    xml = drawn[i].xml
+    assert "fullinertia" in xml and "diaginertia" in cube[i].xml
+    start = xml.index("<inertial")
+    geoms_only = xml[:start] + xml[xml.index("/>", start) + 2:]
+    explicit, derived = (mujoco.MjModel.from_xml_string(x) for x in (xml, geoms_only))
+    b = explicit.body("object").id
+    np.testing.assert_allclose(_body_inertia(explicit, b), _body_inertia(derived, b), rtol=2e-3, atol=1e-8)
+    if kind == "irregular":  # a sliver: the cube overstates the inertia about its long axis
+        cubic = mujoco.MjModel.from_xml_string(cube[i].xml)
+        assert np.linalg.eigvalsh(_body_inertia(cubic, b))[0] > 2 * np.linalg.eigvalsh(_body_inertia(derived, b))[0]
+
+
+def test_train_slivers_inertia_draws_train_slivers_shapes():
+    a, b = shapes.generate("train-slivers", 30, 0), shapes.generate("train-slivers-inertia", 30, 0)
+    assert [x.params for x in a] == [y.params for y in b]
+    strip = lambda s: s.xml[:s.xml.index("<inertial")] + s.xml[s.xml.index("/>", s.xml.index("<inertial")):]  # noqa: E731
+    assert [strip(x).replace("train-slivers", "F") for x in a] == [strip(y).replace("train-slivers-inertia", "F") for y in b]
