@@ -21,7 +21,8 @@ stratified with the same tipping limit from broader ranges still inside eval's (
 the CoM offset and the jitter; L's and T's longer and thinner); ``train-slivers`` is
 ``train-broad``'s ranges with irregulars squashed across (``irregular_squash``) into narrow
 slivers that may topple (tipping limit 2 mm), ``train-slivers-inertia`` the same shapes with
-each one's own inertia (``footprint_inertia``) instead of a cube's; ``eval`` from wider ones
+each one's own inertia (``footprint_inertia``) instead of a square slab's of its size (every
+other family's); ``eval`` from wider ones
 (longer, thinner, more sides, larger CoM offsets) with another seed, so an evaluation set is never
 a training draw; ``mjcf/objects/eval_set`` is ``eval`` seed 1, ``mjcf/objects/val_set`` (a
 validation set for choosing checkpoints, so that the evaluation set stays unseen) ``eval`` seed 3
@@ -91,20 +92,27 @@ class ShapeFamily:
     # irregulars (slivers) on purpose, not only by the rare clustering of random angles. (1, 1):
     # no squash and no draw, so the families without it keep their shapes.
     irregular_squash: tuple[float, float] = (1.0, 1.0)
-    # The inertia tensor: False, a solid cube of the shape's size (side 2 x the circumradius /
-    # half length; every family before the twenty-fifth session, kept so that their files stay as
-    # they were); True, the uniform prism of the actual footprint (``prism_inertia``) about its
-    # centroid, off-diagonal terms included (``fullinertia``). Neither moves the drawn shapes.
+    # The inertia tensor: False, a square slab of the shape's size (side 2 x its half extent: a
+    # polygon's circumradius, a box's long half side, an L's / T's half arm; the object's 4 cm
+    # height; every family before the twenty-fifth session, kept so that their files stay as they
+    # were); True, the uniform prism of the actual footprint (``prism_inertia``) about its
+    # centroid, off-diagonal terms included (``fullinertia``), though the CoM sits at the drawn
+    # offset (a non-uniform density this does not model). Neither moves the drawn shapes.
     footprint_inertia: bool = False
     # The family's random stream (np.random.default_rng([seed, stream])): fixed per family, so
     # that adding a family never changes another's shapes (earlier runs name them). train-stable
-    # shares train-stratified's on purpose: the same shapes, less the ones that topple.
+    # shares train-stratified's on purpose: the same shapes, less the ones that topple; so does
+    # train-slivers-inertia train-slivers': the same shapes, each with its own inertia.
     stream: int = 0
 
 
 _TRAIN = ShapeFamily(kinds=KINDS, box_aspect=(1.0, 2.0), footprint_area_m2=(0.0025, 0.0045),
                      polygon_sides=(3, 7), polygon_radius_m=(0.03, 0.045), irregular_jitter=0.2,
                      arm_length_m=(0.05, 0.08), arm_width_m=(0.025, 0.035), com_offset_m=0.01, stream=1)
+_SLIVERS = ShapeFamily(kinds=KINDS, box_aspect=(1.0, 2.75), footprint_area_m2=(0.0022, 0.0055),
+                       polygon_sides=(3, 7), polygon_radius_m=(0.029, 0.048), irregular_jitter=0.25,
+                       arm_length_m=(0.05, 0.095), arm_width_m=(0.023, 0.038), com_offset_m=0.0125,
+                       stratified=True, stream=4, min_com_margin_m=0.002, irregular_squash=(0.4, 1.0))
 FAMILIES = {
     "train": _TRAIN,
     # The train ranges, stratified (``train`` is kept as it was, so that earlier runs and
@@ -134,25 +142,19 @@ FAMILIES = {
     # drawn again. Added in the twenty-fourth session (2026-12-18): train-broad's irregulars (seed
     # 0, 30 shapes) are all >= 4.0 cm wide with >= 9.0 mm margins, and eval02_irregular (the lowest
     # evaluation shape of every family policy, toppled in ~12 % of episodes) is neither. Its
-    # inertia is the unsquashed solid's (``_inertial``, as every irregular's): for the narrowest
-    # draws 3.5-4.2x the mesh's about the long axis (eval02_irregular: 2.5x), so a topple starts
-    # slower than a real sliver's. Its own stream.
-    "train-slivers": ShapeFamily(kinds=KINDS, box_aspect=(1.0, 2.75), footprint_area_m2=(0.0022, 0.0055),
-                                 polygon_sides=(3, 7), polygon_radius_m=(0.029, 0.048), irregular_jitter=0.25,
-                                 arm_length_m=(0.05, 0.095), arm_width_m=(0.023, 0.038), com_offset_m=0.0125,
-                                 stratified=True, stream=4, min_com_margin_m=0.002,
-                                 irregular_squash=(0.4, 1.0)),
+    # inertia is the unsquashed slab's (``_inertial``, as every shape's outside
+    # train-slivers-inertia): for seed 0's narrowest draws 3.5-4.2x the mesh's about the long axis
+    # (eval02_irregular: 2.5x), so a topple starts slower than a real sliver's. Its own stream.
+    "train-slivers": _SLIVERS,
     # train-slivers' shapes exactly (its stream, so the same footprints and CoM offsets; only the
     # names' prefix differs) with each one's own inertia (``footprint_inertia``: the uniform prism
-    # of its footprint) instead of a solid cube of its size. Added in the twenty-fifth session
-    # (2026-12-18): the cube overstates a sliver's inertia about its long axis (3.5-4.2x for the
-    # narrowest draws), so in train-slivers a topple starts slower than a real one's.
-    "train-slivers-inertia": ShapeFamily(kinds=KINDS, box_aspect=(1.0, 2.75), footprint_area_m2=(0.0022, 0.0055),
-                                         polygon_sides=(3, 7), polygon_radius_m=(0.029, 0.048),
-                                         irregular_jitter=0.25, arm_length_m=(0.05, 0.095),
-                                         arm_width_m=(0.023, 0.038), com_offset_m=0.0125, stratified=True,
-                                         stream=4, min_com_margin_m=0.002, irregular_squash=(0.4, 1.0),
-                                         footprint_inertia=True),
+    # of its footprint) instead of the slab's of its size. Added in the twenty-fifth session
+    # (2026-12-18): the slab overstates a narrow sliver's smallest principal inertia (over 200
+    # seeds x 30 shapes, irregulars under 3.5 cm wide: 2.0-8.0x, median 3.3x), so in train-slivers
+    # a topple starts slower than a real one's; it overstates every kind's yaw inertia too (seed
+    # 0: boxes 1.2-1.7x, polygons 1.5-2.7x, irregulars 1.6-3.3x, L's / T's 1.0-1.2x), so a
+    # comparison of the two families mixes tipping with turning.
+    "train-slivers-inertia": dataclasses.replace(_SLIVERS, footprint_inertia=True),
     "eval": ShapeFamily(kinds=KINDS, box_aspect=(1.0, 3.0), footprint_area_m2=(0.002, 0.006),
                         polygon_sides=(3, 8), polygon_radius_m=(0.028, 0.05), irregular_jitter=0.3,
                         arm_length_m=(0.05, 0.10), arm_width_m=(0.022, 0.04), com_offset_m=0.015,
@@ -200,9 +202,10 @@ def prism_inertia(pieces: list[np.ndarray], mass_kg: float, height_m: float) -> 
 def _inertial(rng, fam: ShapeFamily, geoms_mass_kg: float, half_extent_m: float,
               pieces: list[np.ndarray]) -> tuple[str, tuple]:
     """An explicit inertial with the CoM offset drawn in the table plane, m = nominal mass.
-    Inertia: without ``fam.footprint_inertia``, a solid of the object's size (a box of side
-    2 * half_extent); with it, the uniform prism of the footprint ``pieces`` about its centroid
-    (``prism_inertia``; the CoM offset is a non-uniform density that this does not model)."""
+    Inertia: without ``fam.footprint_inertia``, a square slab of the object's size (side
+    2 * half_extent, the object's height); with it, the uniform prism of the footprint
+    ``pieces`` about its centroid (``prism_inertia``; the CoM offset is a non-uniform density
+    that this does not model)."""
     off = rng.uniform(-fam.com_offset_m, fam.com_offset_m, size=2)
     head = f'<inertial pos="{off[0]:.5f} {off[1]:.5f} 0" mass="{geoms_mass_kg}" '
     if fam.footprint_inertia:

@@ -127,7 +127,7 @@ def test_train_stratified_still_draws_the_shapes_earlier_runs_trained_on():
     assert digest(20, 4) == "c43034cdec18e49e68116553c2ea698748d655595ff2a05193e6d2f646b36141"
 
 
-def test_train_broad_and_train_stable_still_draw_the_shapes_earlier_runs_trained_on():
+def test_train_broad_stable_and_slivers_still_draw_the_shapes_earlier_runs_trained_on():
     # checkpoints/contact_family_ft30 / contact_family_anywhere (train-broad, seed 0, 30 shapes) and
     # contact_family_finetuned (train-stable, seed 23, 20 shapes); digests before irregular_squash
     # existed (commit 8746cda).
@@ -136,6 +136,9 @@ def test_train_broad_and_train_stable_still_draw_the_shapes_earlier_runs_trained
         return hashlib.sha256("".join(s.xml for s in shapes.generate(name, n, seed)).encode()).hexdigest()
     assert digest("train-broad", 30, 0) == "947ebe20b7fb48bf6762e53973a427eb3335c2d39cac4dba5face7bd84853cdd"
     assert digest("train-stable", 20, 23) == "f86a62c8442848800f69f57654e66862552deae2e088eefba7d124719273c6f0"
+    # runs/cpu24-slivers-s3 and cpu25-slivers-s4 (train-slivers, seed 0, 30 shapes); before
+    # footprint_inertia existed (commit 3471804).
+    assert digest("train-slivers", 30, 0) == "e8d76f4923e7f7f7990f20ab0008c00f83df63726e7dc120b2fe7e74a206ab4d"
 
 
 def test_the_shipped_evaluation_set_is_the_eval_familys_draw():
