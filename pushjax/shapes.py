@@ -24,7 +24,8 @@ slivers that may topple (tipping limit 2 mm), ``train-slivers-inertia`` the same
 each one's own inertia (``footprint_inertia``) instead of a square slab's of its size (every
 other family's); ``eval`` from wider ones
 (longer, thinner, more sides, larger CoM offsets) with another seed, so an evaluation set is never
-a training draw; ``mjcf/objects/eval_set`` is ``eval`` seed 1, ``mjcf/objects/val_set`` (a
+a training draw; ``eval-inertia`` eval's shapes with their own inertia; ``mjcf/objects/eval_set`` is ``eval`` seed 1
+(``mjcf/objects/eval_set_inertia`` the same shapes from ``eval-inertia``), ``mjcf/objects/val_set`` (a
 validation set for choosing checkpoints, so that the evaluation set stays unseen) ``eval`` seed 3
 named ``val``, ``mjcf/objects/val_large`` a larger one (20 shapes: four L's, four T's) ``eval`` seed 5
 named ``vl``. ``shapes.json`` also records each footprint's smallest width (``min_width_m``)
@@ -160,6 +161,12 @@ FAMILIES = {
                         arm_length_m=(0.05, 0.10), arm_width_m=(0.022, 0.04), com_offset_m=0.015,
                         stream=0),
 }
+# The evaluation family's shapes with each one's own inertia (``footprint_inertia``; eval's stream,
+# so the same footprints and CoM offsets): ``mjcf/objects/eval_set_inertia`` is its seed 1 named
+# ``eval``, the evaluation set with only the inertia changed (same object names, so that
+# bench/paired_success.py pairs one policy's episodes on both). Twenty-fifth session.
+FAMILIES["eval-inertia"] = dataclasses.replace(FAMILIES["eval"], footprint_inertia=True)
+EVALUATION_FAMILIES = ("eval", "eval-inertia")  # never trained on; wider than every training family
 
 
 @dataclass(frozen=True)

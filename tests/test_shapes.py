@@ -300,7 +300,7 @@ def test_the_larger_validation_set_is_the_eval_familys_seed_5_named_vl():
     assert json.loads((root / "shapes.json").read_text()) == json.loads(json.dumps(shapes._index(drawn)))
 
 
-@pytest.mark.parametrize("name", [n for n in shapes.FAMILIES if n != "eval"])
+@pytest.mark.parametrize("name", [n for n in shapes.FAMILIES if n not in shapes.EVALUATION_FAMILIES])
 def test_every_training_family_lies_inside_the_evaluation_ranges(name):
     # The evaluation set must be drawn from wider ranges than any training family (issue 17), so
     # that no training family can contain it: every range of a training family inside eval's.
@@ -370,3 +370,17 @@ def test_train_slivers_inertia_draws_train_slivers_shapes():
     assert [x.params for x in a] == [y.params for y in b]
     strip = lambda s: s.xml[:s.xml.index("<inertial")] + s.xml[s.xml.index("/>", s.xml.index("<inertial")):]  # noqa: E731
     assert [strip(x).replace("train-slivers", "F") for x in a] == [strip(y).replace("train-slivers-inertia", "F") for y in b]
+
+
+def test_the_inertia_evaluation_set_is_the_evaluation_set_with_only_the_inertia_changed():
+    import pathlib
+    objects = pathlib.Path(__file__).parents[1] / "mjcf/objects"
+    drawn = shapes.generate("eval-inertia", 10, 1, prefix="eval")
+    assert sorted(p.stem for p in (objects / "eval_set_inertia").glob("*.xml")) == [s.name for s in drawn]
+    for s, base in zip(drawn, shapes.generate("eval", 10, 1)):
+        assert s.name == base.name and s.params == base.params
+        assert (objects / "eval_set_inertia" / f"{s.name}.xml").read_text() == s.xml, s.name
+        assert "fullinertia" in s.xml and "diaginertia" in base.xml
+        cut = lambda x: x[:x.index(' diaginertia="' if "diag" in x else ' fullinertia="')]  # noqa: E731
+        assert cut(s.xml) == cut(base.xml)  # up to the inertia: geoms, CoM, mass alike
+        assert s.xml[s.xml.index("/>", s.xml.index("<inertial")):] == base.xml[base.xml.index("/>", base.xml.index("<inertial")):]
