@@ -406,10 +406,11 @@ def test_compare_names_the_checkpoint_with_the_highest_lowest_success(capsys):
     assert [line.split()[1:] for line in out.splitlines() if line.startswith("lowest")] == [["0.50", "0.80", "0.80"]]
 
 
-@pytest.mark.parametrize("name", ["contact_family_anyyaw", "contact_family_ft30", "contact_family_anywhere"])
+@pytest.mark.parametrize("name", ["contact_family_anyyaw", "contact_family_ft30", "contact_family_anywhere",
+                                  "contact_family_anywhere_ft2"])
 def test_shipped_any_yaw_checkpoint_pushes_from_turned_starts(name):
-    """checkpoints/contact_family_anyyaw and its fine-tunes contact_family_ft30 and
-    contact_family_anywhere (all trained with --object-yaw-range -pi pi) on C MuJoCo: the block started 2-3 rad from Table 1's
+    """checkpoints/contact_family_anyyaw and its fine-tunes contact_family_ft30, contact_family_anywhere
+    and contact_family_anywhere_ft2 (all trained with --object-yaw-range -pi pi) on C MuJoCo: the block started 2-3 rad from Table 1's
     yaws, random targets (BENCHMARKS.md: the Table 1 policy scores 0.30 on the block from any
     start yaw)."""
     import pathlib
@@ -658,11 +659,12 @@ def test_a_training_success_margin_does_not_judge_the_evaluation(dummy_checkpoin
     assert rep["task"]["success_margin_m"] == 0.0 and rep["policy_success_margin_m"] == 0.005
 
 
-def test_shipped_anywhere_checkpoint_pushes_from_starts_anywhere():
-    """checkpoints/contact_family_anywhere (half its training starts anywhere, a 1.5 cm training
-    radius) pushes a T home from pushers started anywhere in the workspace, judged at 2 cm
-    (contact_family_ft30, trained from home starts only: 0.57 on eval04_T from anywhere,
-    BENCHMARKS.md)."""
+@pytest.mark.parametrize("name", ["contact_family_anywhere", "contact_family_anywhere_ft2"])
+def test_shipped_anywhere_checkpoint_pushes_from_starts_anywhere(name):
+    """checkpoints/contact_family_anywhere and its fine-tune contact_family_anywhere_ft2 (half their
+    training starts anywhere, a 1.5 cm training radius) push a T home from pushers started anywhere
+    in the workspace, judged at 2 cm (contact_family_ft30, trained from home starts only: 0.57 on
+    eval04_T from anywhere, BENCHMARKS.md)."""
     import jax
     import numpy as np
 
@@ -670,7 +672,7 @@ def test_shipped_anywhere_checkpoint_pushes_from_starts_anywhere():
     from pushjax.mujoco_env import MujocoPushEnv
     from pushjax.policy import load_policy
 
-    pol = load_policy(REPO / "checkpoints" / "contact_family_anywhere")
+    pol = load_policy(REPO / "checkpoints" / name)
     cfg = pol.checkpoint.config
     assert cfg.env.randomization.pusher_start_anywhere_fraction == 0.5 and cfg.env.task.success_margin_m == 0.005
     task = cfg.env.task.for_evaluation()
