@@ -13,7 +13,9 @@ The reports must name the same checkpoint, hold the same objects, agree on ``--e
 and on every setting that defines the episodes (``bench/paired_success.py``'s pairing settings,
 recorded by all of them) but the seed, and their seeds must differ (the same seed replays the
 same episodes, which would count them twice).
-Reports may be plain ``.json`` or gzip-compressed ``.json.gz``.
+Reports may be plain ``.json`` or gzip-compressed ``.json.gz``. A report does not record its object
+files, only their names: reports on two sets with the same names (``mjcf/objects/eval_set`` and
+``eval_set_inertia``) cannot be told apart here; keep them in separate folders.
 
 ``--exclude NAME`` (repeatable) leaves an object out of the mean and the lowest (its row is still
 printed, marked): for a rule declared on a subset, e.g. val_large without vl12_irregular, whose
@@ -94,7 +96,7 @@ def main(argv=None) -> int:
     p.add_argument("--exclude", action="append", default=None, metavar="NAME",
                    help="leave this object out of the mean and the lowest (repeatable)")
     args = p.parse_args(argv)
-    exclude = tuple(args.exclude or ())
+    exclude = tuple(dict.fromkeys(args.exclude or ()))  # a name given twice is left out once
     if len(args.reports) < 2:
         p.error("give two or more reports to pool (one report's rates are in eval.py's own output)")
     try:

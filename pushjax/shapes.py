@@ -21,11 +21,11 @@ stratified with the same tipping limit from broader ranges still inside eval's (
 the CoM offset and the jitter; L's and T's longer and thinner); ``train-slivers`` is
 ``train-broad``'s ranges with irregulars squashed across (``irregular_squash``) into narrow
 slivers that may topple (tipping limit 2 mm), ``train-slivers-inertia`` the same shapes with
-each one's own inertia (``footprint_inertia``) instead of a square slab's of its size (every
-other family's); ``eval`` from wider ones
-(longer, thinner, more sides, larger CoM offsets) with another seed, so an evaluation set is never
-a training draw; ``eval-inertia`` eval's shapes with their own inertia; ``mjcf/objects/eval_set`` is ``eval`` seed 1
-(``mjcf/objects/eval_set_inertia`` the same shapes from ``eval-inertia``), ``mjcf/objects/val_set`` (a
+each one's own inertia (``footprint_inertia``) instead of the square slab's of its size that the
+other families give; ``eval`` from wider ones (longer, thinner, more sides, larger CoM offsets)
+with another seed, so an evaluation set is never a training draw; ``eval-inertia`` eval's shapes
+with their own inertia; ``mjcf/objects/eval_set`` is ``eval`` seed 1 (``mjcf/objects/eval_set_inertia``
+the same shapes from ``eval-inertia``), ``mjcf/objects/val_set`` (a
 validation set for choosing checkpoints, so that the evaluation set stays unseen) ``eval`` seed 3
 named ``val``, ``mjcf/objects/val_large`` a larger one (20 shapes: four L's, four T's) ``eval`` seed 5
 named ``vl``. ``shapes.json`` also records each footprint's smallest width (``min_width_m``)
@@ -102,8 +102,9 @@ class ShapeFamily:
     footprint_inertia: bool = False
     # The family's random stream (np.random.default_rng([seed, stream])): fixed per family, so
     # that adding a family never changes another's shapes (earlier runs name them). train-stable
-    # shares train-stratified's on purpose: the same shapes, less the ones that topple; so does
-    # train-slivers-inertia train-slivers': the same shapes, each with its own inertia.
+    # shares train-stratified's on purpose: the same shapes, less the ones that topple; so do
+    # train-slivers-inertia train-slivers' and eval-inertia eval's: the same shapes, each with its
+    # own inertia.
     stream: int = 0
 
 
@@ -114,6 +115,9 @@ _SLIVERS = ShapeFamily(kinds=KINDS, box_aspect=(1.0, 2.75), footprint_area_m2=(0
                        polygon_sides=(3, 7), polygon_radius_m=(0.029, 0.048), irregular_jitter=0.25,
                        arm_length_m=(0.05, 0.095), arm_width_m=(0.023, 0.038), com_offset_m=0.0125,
                        stratified=True, stream=4, min_com_margin_m=0.002, irregular_squash=(0.4, 1.0))
+_EVAL = ShapeFamily(kinds=KINDS, box_aspect=(1.0, 3.0), footprint_area_m2=(0.002, 0.006),
+                    polygon_sides=(3, 8), polygon_radius_m=(0.028, 0.05), irregular_jitter=0.3,
+                    arm_length_m=(0.05, 0.10), arm_width_m=(0.022, 0.04), com_offset_m=0.015, stream=0)
 FAMILIES = {
     "train": _TRAIN,
     # The train ranges, stratified (``train`` is kept as it was, so that earlier runs and
@@ -143,8 +147,8 @@ FAMILIES = {
     # drawn again. Added in the twenty-fourth session (2026-12-18): train-broad's irregulars (seed
     # 0, 30 shapes) are all >= 4.0 cm wide with >= 9.0 mm margins, and eval02_irregular (the lowest
     # evaluation shape of every family policy, toppled in ~12 % of episodes) is neither. Its
-    # inertia is the unsquashed slab's (``_inertial``, as every shape's outside
-    # train-slivers-inertia): for seed 0's narrowest draws 3.5-4.2x the mesh's about the long axis
+    # inertia is the unsquashed slab's (``_inertial``, as every shape's without
+    # ``footprint_inertia``): for seed 0's narrowest draws 3.5-4.2x the mesh's about the long axis
     # (eval02_irregular: 2.5x), so a topple starts slower than a real sliver's. Its own stream.
     "train-slivers": _SLIVERS,
     # train-slivers' shapes exactly (its stream, so the same footprints and CoM offsets; only the
@@ -156,17 +160,16 @@ FAMILIES = {
     # 0: boxes 1.2-1.7x, polygons 1.5-2.7x, irregulars 1.6-3.3x, L's / T's 1.0-1.2x), so a
     # comparison of the two families mixes tipping with turning.
     "train-slivers-inertia": dataclasses.replace(_SLIVERS, footprint_inertia=True),
-    "eval": ShapeFamily(kinds=KINDS, box_aspect=(1.0, 3.0), footprint_area_m2=(0.002, 0.006),
-                        polygon_sides=(3, 8), polygon_radius_m=(0.028, 0.05), irregular_jitter=0.3,
-                        arm_length_m=(0.05, 0.10), arm_width_m=(0.022, 0.04), com_offset_m=0.015,
-                        stream=0),
+    "eval": _EVAL,
+    # The evaluation family's shapes with each one's own inertia (``footprint_inertia``; eval's
+    # stream, so the same footprints and CoM offsets): ``mjcf/objects/eval_set_inertia`` is its
+    # seed 1 named ``eval``, the evaluation set with only the inertia changed (same object names,
+    # so that bench/paired_success.py pairs one policy's episodes on both). Twenty-fifth session.
+    "eval-inertia": dataclasses.replace(_EVAL, footprint_inertia=True),
 }
-# The evaluation family's shapes with each one's own inertia (``footprint_inertia``; eval's stream,
-# so the same footprints and CoM offsets): ``mjcf/objects/eval_set_inertia`` is its seed 1 named
-# ``eval``, the evaluation set with only the inertia changed (same object names, so that
-# bench/paired_success.py pairs one policy's episodes on both). Twenty-fifth session.
-FAMILIES["eval-inertia"] = dataclasses.replace(FAMILIES["eval"], footprint_inertia=True)
-EVALUATION_FAMILIES = ("eval", "eval-inertia")  # never trained on; wider than every training family
+# Not meant to be trained on (nothing refuses it: a diagnostic run may); every training family's
+# ranges lie inside theirs (tests/test_shapes.py).
+EVALUATION_FAMILIES = ("eval", "eval-inertia")
 
 
 @dataclass(frozen=True)
@@ -321,6 +324,13 @@ def _slice(r: tuple[float, float], j: int, n: int) -> tuple[float, float]:
     return lo + (hi - lo) * j / n, lo + (hi - lo) * (j + 1) / n
 
 
+def _inertia_param(fam: ShapeFamily) -> dict:
+    """shapes.json's record of the inertia model, only where it is not the slab (the families
+    without ``footprint_inertia`` keep their files as they were); it also tells the two sets of
+    one draw apart when ``python -m pushjax.shapes`` checks an --out that holds other shapes."""
+    return {"inertia": "footprint"} if fam.footprint_inertia else {}
+
+
 def make_shape(kind: str, rng: np.random.Generator, fam: ShapeFamily, name: str,
                stratum: tuple[int, int] = (0, 1)) -> Shape:
     """One object of ``kind`` drawn from ``fam``; ``stratum = (j, n)``: the j-th of n shapes of
@@ -336,7 +346,8 @@ def make_shape(kind: str, rng: np.random.Generator, fam: ShapeFamily, name: str,
         hx, hy = aspect * short / 2, short / 2
         inertial, off = _inertial(rng, fam, NOMINAL_MASS_KG, max(hx, hy), [_rect(hx, hy)])
         return Shape(name, kind, _body(name, inertial, _box_geom(name, hx, hy)),
-                     {"size_m": [2 * hx, 2 * hy], "com_offset_m": off, **_footprint_params([_rect(hx, hy)], off)})
+                     {"size_m": [2 * hx, 2 * hy], "com_offset_m": off, **_footprint_params([_rect(hx, hy)], off),
+                      **_inertia_param(fam)})
     if kind in ("polygon", "irregular"):
         n = int(rng.integers(fam.polygon_sides[0], fam.polygon_sides[1] + 1))
         radius = u(main(fam.polygon_radius_m))
@@ -358,7 +369,8 @@ def make_shape(kind: str, rng: np.random.Generator, fam: ShapeFamily, name: str,
             raise ShapeFamilyError(f"{name}: the drawn polygon is degenerate")
         asset, geom = _prism_mesh(name, xy)
         inertial, off = _inertial(rng, fam, NOMINAL_MASS_KG, radius, [xy])
-        params = {"vertices": len(xy), "radius_m": radius, "com_offset_m": off, **_footprint_params([xy], off)}
+        params = {"vertices": len(xy), "radius_m": radius, "com_offset_m": off, **_footprint_params([xy], off),
+                  **_inertia_param(fam)}
         if squash is not None:
             params["squash"] = squash
         return Shape(name, kind, _body(name, inertial, geom, asset), params)
@@ -373,7 +385,7 @@ def make_shape(kind: str, rng: np.random.Generator, fam: ShapeFamily, name: str,
         inertial, off = _inertial(rng, fam, NOMINAL_MASS_KG, hl, [_rect(*b) for b in boxes])
         return Shape(name, kind, _body(name, inertial, geoms),
                      {"arm_m": length, "width_m": width, "com_offset_m": off,
-                      **_footprint_params([_rect(*b) for b in boxes], off)})
+                      **_footprint_params([_rect(*b) for b in boxes], off), **_inertia_param(fam)})
     raise ShapeFamilyError(f"unknown shape kind {kind!r}; choose one of {', '.join(KINDS)}")
 
 

@@ -410,9 +410,9 @@ def test_compare_names_the_checkpoint_with_the_highest_lowest_success(capsys):
                                   "contact_family_anywhere_ft2"])
 def test_shipped_any_yaw_checkpoint_pushes_from_turned_starts(name):
     """checkpoints/contact_family_anyyaw and its fine-tunes contact_family_ft30, contact_family_anywhere
-    and contact_family_anywhere_ft2 (all trained with --object-yaw-range -pi pi) on C MuJoCo: the block started 2-3 rad from Table 1's
-    yaws, random targets (BENCHMARKS.md: the Table 1 policy scores 0.30 on the block from any
-    start yaw)."""
+    and contact_family_anywhere_ft2 (all trained with --object-yaw-range -pi pi) on C MuJoCo: the
+    block started 2-3 rad from Table 1's yaws, random targets (BENCHMARKS.md: the Table 1 policy
+    scores 0.30 on the block from any start yaw)."""
     import pathlib
 
     import jax
@@ -687,4 +687,4 @@ def test_shipped_anywhere_checkpoint_pushes_from_starts_anywhere(name):
                 break
         wins += info.success
         finals.append(info.d2)
-    assert wins >= 6, finals  # 7 of 8 when written; contact_family_ft30 wins 3 of these 8
+    assert wins >= 6, finals  # contact_family_anywhere: 7 of 8 when written; contact_family_ft30 wins 3

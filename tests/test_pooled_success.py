@@ -135,3 +135,21 @@ def test_excluding_an_unknown_object_is_a_one_line_error(real, tmp_path, capsys)
     assert exc.value.code == 2
     last = capsys.readouterr().err.strip().splitlines()[-1]
     assert "vl99_nothing: no such object" in last
+
+
+def test_excluding_every_object_is_refused_and_a_repeated_name_counts_once(real):
+    rows = pooled.pooled([("a", _seeded(real, 0)), ("b", _seeded(real, 1))])
+    with pytest.raises(pooled.ReportError, match="leaves no object"):
+        pooled.summary(rows, tuple(rows))
+    name = next(iter(rows))
+    assert pooled.summary(rows, (name,)) == pooled.summary(rows, tuple(dict.fromkeys((name, name))))
+
+
+def test_a_name_given_twice_is_named_once_in_the_output(real, tmp_path, capsys):
+    for seed in (0, 1):
+        (tmp_path / f"r{seed}.json").write_text(json.dumps(_seeded(real, seed)))
+    name = next(iter(real["objects"]))
+    files = [str(tmp_path / "r0.json"), str(tmp_path / "r1.json")]
+    assert pooled.main(files + ["--exclude", name, "--exclude", name]) == 0
+    last = capsys.readouterr().out.strip().splitlines()[-1]
+    assert f"episodes, without {name})" in last and f"{name}, {name}" not in last

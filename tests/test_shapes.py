@@ -176,7 +176,9 @@ def test_unknown_family_is_a_one_line_error(capsys, tmp_path):
     assert e.value.code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "invalid choice: 'blobs'" in err[0]
-    assert "'train', 'train-stratified', 'train-stable', 'train-broad', 'train-slivers', 'train-slivers-inertia', 'eval'" in err[0]
+    names = ("'train', 'train-stratified', 'train-stable', 'train-broad', 'train-slivers', "
+             "'train-slivers-inertia', 'eval', 'eval-inertia')")
+    assert names in err[0]
     with pytest.raises(shapes.ShapeFamilyError, match="unknown object family 'blobs'"):
         shapes.family("blobs")
 
@@ -257,7 +259,7 @@ def test_train_slivers_holds_narrow_irregulars_that_do_not_fall_over_untouched()
 def test_families_without_a_squash_draw_no_squash():
     """The squash draw happens only where a family asks for it: the others' shapes and
     shapes.json stay as earlier runs trained on them."""
-    for name in ("train", "train-stratified", "train-stable", "train-broad", "eval"):
+    for name in ("train", "train-stratified", "train-stable", "train-broad", "eval", "eval-inertia"):
         assert shapes.FAMILIES[name].irregular_squash == (1.0, 1.0)
         assert all("squash" not in s.params for s in shapes.generate(name, 10, 0))
 
@@ -347,29 +349,34 @@ def _body_inertia(model, body):
 def test_footprint_inertia_is_mujocos_own_inertia_of_the_geoms(kind):
     """train-slivers-inertia's explicit inertia (fullinertia) is the one MuJoCo computes from the
     shape's own geoms at uniform density (the explicit inertial removed), off-diagonal terms and
-    principal axes included; the cube's of train-slivers is not, for a narrow sliver."""
+    principal axes included; the slab's of train-slivers is not, for a narrow sliver."""
     drawn = shapes.generate("train-slivers-inertia", 30, 0)
-    cube = shapes.generate("train-slivers", 30, 0)
+    slab = shapes.generate("train-slivers", 30, 0)
     pick = lambda ss: min((i for i, s in enumerate(ss) if s.kind == kind),  # noqa: E731
                           key=lambda i: ss[i].params["min_width_m"])
     i = pick(drawn)
     xml = drawn[i].xml
-    assert "fullinertia" in xml and "diaginertia" in cube[i].xml
+    assert "fullinertia" in xml and "diaginertia" in slab[i].xml
     start = xml.index("<inertial")
     geoms_only = xml[:start] + xml[xml.index("/>", start) + 2:]
     explicit, derived = (mujoco.MjModel.from_xml_string(x) for x in (xml, geoms_only))
     b = explicit.body("object").id
     np.testing.assert_allclose(_body_inertia(explicit, b), _body_inertia(derived, b), rtol=2e-3, atol=1e-8)
-    if kind == "irregular":  # a sliver: the cube overstates the inertia about its long axis
-        cubic = mujoco.MjModel.from_xml_string(cube[i].xml)
-        assert np.linalg.eigvalsh(_body_inertia(cubic, b))[0] > 2 * np.linalg.eigvalsh(_body_inertia(derived, b))[0]
+    if kind == "irregular":  # a sliver: the slab overstates the inertia about its long axis
+        slabbed = mujoco.MjModel.from_xml_string(slab[i].xml)
+        assert np.linalg.eigvalsh(_body_inertia(slabbed, b))[0] > 2 * np.linalg.eigvalsh(_body_inertia(derived, b))[0]
+
+
+def _without_inertial(xml: str) -> str:
+    start = xml.index("<inertial")
+    return xml[:start] + xml[xml.index("/>", start):]
 
 
 def test_train_slivers_inertia_draws_train_slivers_shapes():
     a, b = shapes.generate("train-slivers", 30, 0), shapes.generate("train-slivers-inertia", 30, 0)
-    assert [x.params for x in a] == [y.params for y in b]
-    strip = lambda s: s.xml[:s.xml.index("<inertial")] + s.xml[s.xml.index("/>", s.xml.index("<inertial")):]  # noqa: E731
-    assert [strip(x).replace("train-slivers", "F") for x in a] == [strip(y).replace("train-slivers-inertia", "F") for y in b]
+    assert [{**x.params, "inertia": "footprint"} for x in a] == [y.params for y in b]
+    assert ([_without_inertial(x.xml).replace("train-slivers", "F") for x in a]
+            == [_without_inertial(y.xml).replace("train-slivers-inertia", "F") for y in b])
 
 
 def test_the_inertia_evaluation_set_is_the_evaluation_set_with_only_the_inertia_changed():
@@ -377,10 +384,22 @@ def test_the_inertia_evaluation_set_is_the_evaluation_set_with_only_the_inertia_
     objects = pathlib.Path(__file__).parents[1] / "mjcf/objects"
     drawn = shapes.generate("eval-inertia", 10, 1, prefix="eval")
     assert sorted(p.stem for p in (objects / "eval_set_inertia").glob("*.xml")) == [s.name for s in drawn]
+    index = json.loads((objects / "eval_set_inertia" / "shapes.json").read_text())
+    assert index == json.loads(json.dumps(shapes._index(drawn)))
     for s, base in zip(drawn, shapes.generate("eval", 10, 1)):
-        assert s.name == base.name and s.params == base.params
+        assert s.name == base.name and s.params == {**base.params, "inertia": "footprint"}
         assert (objects / "eval_set_inertia" / f"{s.name}.xml").read_text() == s.xml, s.name
         assert "fullinertia" in s.xml and "diaginertia" in base.xml
-        cut = lambda x: x[:x.index(' diaginertia="' if "diag" in x else ' fullinertia="')]  # noqa: E731
-        assert cut(s.xml) == cut(base.xml)  # up to the inertia: geoms, CoM, mass alike
-        assert s.xml[s.xml.index("/>", s.xml.index("<inertial")):] == base.xml[base.xml.index("/>", base.xml.index("<inertial")):]
+        assert _without_inertial(s.xml) == _without_inertial(base.xml)  # geoms alike
+        pos = lambda x: x[x.index("<inertial"):x.index("inertia=", x.index("<inertial"))]  # noqa: E731
+        assert pos(s.xml).replace("full", "") == pos(base.xml).replace("diag", "")  # CoM and mass alike
+
+
+def test_generating_one_draw_with_the_other_inertia_into_a_set_needs_overwrite(tmp_path, capsys):
+    assert shapes.main(["--family", "eval", "--count", "2", "--seed", "1", "--out", str(tmp_path), "--no-check"]) == 0
+    capsys.readouterr()
+    args = ["--family", "eval-inertia", "--count", "2", "--seed", "1", "--prefix", "eval", "--out", str(tmp_path),
+            "--no-check"]
+    assert shapes.main(args) == 2
+    assert "holds other shapes" in capsys.readouterr().err
+    assert "diaginertia" in (tmp_path / "eval00_box.xml").read_text()

@@ -75,7 +75,8 @@ def parser() -> argparse.ArgumentParser:
                    help="train on a family of procedural shapes instead (pushjax.shapes: train, "
                         "train-stratified, train-stable (recommended), train-broad (longer, thinner L's and T's), "
                         "train-slivers (train-broad with narrow irregulars that may topple), "
-                        "train-slivers-inertia (the same shapes, each with its own inertia) or eval), "
+                        "train-slivers-inertia (the same shapes, each with its own inertia); eval and eval-inertia "
+                        "are the evaluation families), "
                         "one drawn per episode")
     p.add_argument("--family-count", type=positive_int, help="shapes in the family (default 10)")
     p.add_argument("--family-seed", type=seed_int, metavar="SEED",
