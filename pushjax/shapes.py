@@ -324,11 +324,13 @@ def _slice(r: tuple[float, float], j: int, n: int) -> tuple[float, float]:
     return lo + (hi - lo) * j / n, lo + (hi - lo) * (j + 1) / n
 
 
-def _inertia_param(fam: ShapeFamily) -> dict:
-    """shapes.json's record of the inertia model, only where it is not the slab (the families
-    without ``footprint_inertia`` keep their files as they were); it also tells the two sets of
-    one draw apart when ``python -m pushjax.shapes`` checks an --out that holds other shapes."""
-    return {"inertia": "footprint"} if fam.footprint_inertia else {}
+def _shared_params(fam: ShapeFamily, pieces: list[np.ndarray], off) -> dict:
+    """shapes.json's entries every kind has: the CoM offset, the footprint's (``_footprint_params``)
+    and the inertia model, recorded only where it is not the slab (so the families without
+    ``footprint_inertia`` keep their files as they were; it also tells the two sets of one draw
+    apart when ``python -m pushjax.shapes`` checks an --out that holds other shapes)."""
+    return {"com_offset_m": off, **_footprint_params(pieces, off),
+            **({"inertia": "footprint"} if fam.footprint_inertia else {})}
 
 
 def make_shape(kind: str, rng: np.random.Generator, fam: ShapeFamily, name: str,
@@ -344,10 +346,10 @@ def make_shape(kind: str, rng: np.random.Generator, fam: ShapeFamily, name: str,
         aspect, area = u(main(fam.box_aspect)), u(fam.footprint_area_m2)
         short = math.sqrt(area / aspect)
         hx, hy = aspect * short / 2, short / 2
-        inertial, off = _inertial(rng, fam, NOMINAL_MASS_KG, max(hx, hy), [_rect(hx, hy)])
+        pieces = [_rect(hx, hy)]
+        inertial, off = _inertial(rng, fam, NOMINAL_MASS_KG, max(hx, hy), pieces)
         return Shape(name, kind, _body(name, inertial, _box_geom(name, hx, hy)),
-                     {"size_m": [2 * hx, 2 * hy], "com_offset_m": off, **_footprint_params([_rect(hx, hy)], off),
-                      **_inertia_param(fam)})
+                     {"size_m": [2 * hx, 2 * hy], **_shared_params(fam, pieces, off)})
     if kind in ("polygon", "irregular"):
         n = int(rng.integers(fam.polygon_sides[0], fam.polygon_sides[1] + 1))
         radius = u(main(fam.polygon_radius_m))
@@ -369,8 +371,7 @@ def make_shape(kind: str, rng: np.random.Generator, fam: ShapeFamily, name: str,
             raise ShapeFamilyError(f"{name}: the drawn polygon is degenerate")
         asset, geom = _prism_mesh(name, xy)
         inertial, off = _inertial(rng, fam, NOMINAL_MASS_KG, radius, [xy])
-        params = {"vertices": len(xy), "radius_m": radius, "com_offset_m": off, **_footprint_params([xy], off),
-                  **_inertia_param(fam)}
+        params = {"vertices": len(xy), "radius_m": radius, **_shared_params(fam, [xy], off)}
         if squash is not None:
             params["squash"] = squash
         return Shape(name, kind, _body(name, inertial, geom, asset), params)
@@ -382,10 +383,10 @@ def make_shape(kind: str, rng: np.random.Generator, fam: ShapeFamily, name: str,
         else:            # a bar along x at the top and a stem down from its middle
             boxes = ((hl, hw, 0.0, hl - hw), (hw, hl - hw, 0.0, -hw))
         geoms = "".join(_box_geom(f"{name}_{part}", *b) for part, b in zip("ab", boxes))
-        inertial, off = _inertial(rng, fam, NOMINAL_MASS_KG, hl, [_rect(*b) for b in boxes])
+        pieces = [_rect(*b) for b in boxes]
+        inertial, off = _inertial(rng, fam, NOMINAL_MASS_KG, hl, pieces)
         return Shape(name, kind, _body(name, inertial, geoms),
-                     {"arm_m": length, "width_m": width, "com_offset_m": off,
-                      **_footprint_params([_rect(*b) for b in boxes], off), **_inertia_param(fam)})
+                     {"arm_m": length, "width_m": width, **_shared_params(fam, pieces, off)})
     raise ShapeFamilyError(f"unknown shape kind {kind!r}; choose one of {', '.join(KINDS)}")
 
 

@@ -337,6 +337,12 @@ def test_prism_inertia_of_a_clockwise_footprint_is_a_one_line_error():
         shapes.prism_inertia([shapes._rect(0.02, 0.01)[::-1]], 0.3, 0.04)
 
 
+def _without_inertial(xml: str) -> str:
+    """The object file without its <inertial/> element (MuJoCo then computes the inertia from the geoms)."""
+    start = xml.index("<inertial")
+    return xml[:start] + xml[xml.index("/>", start) + 2:]
+
+
 def _body_inertia(model, body):
     """The body's inertia tensor (3, 3) in the body frame, per kg."""
     r = np.zeros(9)
@@ -357,19 +363,12 @@ def test_footprint_inertia_is_mujocos_own_inertia_of_the_geoms(kind):
     i = pick(drawn)
     xml = drawn[i].xml
     assert "fullinertia" in xml and "diaginertia" in slab[i].xml
-    start = xml.index("<inertial")
-    geoms_only = xml[:start] + xml[xml.index("/>", start) + 2:]
-    explicit, derived = (mujoco.MjModel.from_xml_string(x) for x in (xml, geoms_only))
+    explicit, derived = (mujoco.MjModel.from_xml_string(x) for x in (xml, _without_inertial(xml)))
     b = explicit.body("object").id
     np.testing.assert_allclose(_body_inertia(explicit, b), _body_inertia(derived, b), rtol=2e-3, atol=1e-8)
     if kind == "irregular":  # a sliver: the slab overstates the inertia about its long axis
         slabbed = mujoco.MjModel.from_xml_string(slab[i].xml)
         assert np.linalg.eigvalsh(_body_inertia(slabbed, b))[0] > 2 * np.linalg.eigvalsh(_body_inertia(derived, b))[0]
-
-
-def _without_inertial(xml: str) -> str:
-    start = xml.index("<inertial")
-    return xml[:start] + xml[xml.index("/>", start):]
 
 
 def test_train_slivers_inertia_draws_train_slivers_shapes():
