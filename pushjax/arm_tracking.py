@@ -10,7 +10,9 @@ with yaws 0, +-0.75 and +-1.5 rad, so small and large yaw steps both occur.
 
 Measured per trial: the settled error at the end of the hold (xy mm, yaw deg), the settling
 time (from the tick the command reaches the goal until the error stays within the
-tolerance), substeps with any arm actuator at its force limit, and "limit flips": substeps
+tolerance), the height error on the way (|TCP z - task.pusher_height_m|, worst substep of each
+tick: the pusher must stay at its height while it moves, or it would push higher or lower, or
+dip into the table that it does not collide with), substeps with any arm actuator at its force limit, and "limit flips": substeps
 where an actuator's force went from one force limit to the opposite one (the chatter).
 Units in names: m, mm, rad, deg, s.
 """
@@ -47,6 +49,7 @@ class TrialLog(NamedTuple):
     sat_substeps: np.ndarray  # (n,) substeps with an arm actuator at its force limit
     limit_flips: np.ndarray  # (n,) actuator force limit -> opposite limit, one substep apart
     max_vel_ratio: np.ndarray  # (n,) max |qdot| / Franka's joint velocity limit
+    err_z_mm: np.ndarray     # (T, n) worst |TCP z - pusher height| over each tick's substeps
 
 
 def make_trials(core, n: int = 100, seed: int = 0, hold_ticks: int = 20) -> Trials:
@@ -102,7 +105,8 @@ def run_mujoco(core, trials: Trials, model: mujoco.MjModel | None = None) -> Tri
     flim = m.actuator_forcerange[ids.arm_ctrl]
     vmax = np.asarray(servo.FRANKA_MAX_JOINT_VEL)
     T, n = trials.commands.shape[:2]
-    err_mm, err_deg = np.zeros((T, n)), np.zeros((T, n))
+    err_mm, err_deg, err_z = np.zeros((T, n)), np.zeros((T, n)), np.zeros((T, n))
+    h = core.task_cfg.pusher_height_m
     sat, flips, vratio = np.zeros(n, int), np.zeros(n, int), np.zeros(n)
     for i in range(n):
         mujoco.mj_resetData(m, d)
@@ -124,9 +128,10 @@ def run_mujoco(core, trials: Trials, model: mujoco.MjModel | None = None) -> Tri
                 flips[i] += int(np.sum((at_hi & (prev <= flim[:, 0] + 1e-6)) | (at_lo & (prev >= flim[:, 1] - 1e-6))))
                 prev = f.copy()
                 vratio[i] = max(vratio[i], float(np.max(np.abs(d.qvel[ids.arm_dof_adr]) / vmax)))
+                err_z[k, i] = max(err_z[k, i], 1000.0 * abs(d.site_xpos[site][2] - h))
             e = _errors(d.site_xpos[site], d.site_xmat[site].reshape(3, 3), trials.goals[i], core, np)
             err_mm[k, i], err_deg[k, i] = e
-    return TrialLog(err_mm, err_deg, sat, flips, vratio)
+    return TrialLog(err_mm, err_deg, sat, flips, vratio, err_z)
 
 
 def run_mjx(env, trials: Trials) -> TrialLog:
@@ -146,13 +151,15 @@ def run_mjx(env, trials: Trials) -> TrialLog:
         d = d.replace(qpos=qpos, ctrl=d.ctrl.at[ids.arm_ctrl].set(q0))
         return mjx.forward(m, d)
 
+    h = core.task_cfg.pusher_height_m
+
     def tick(carry, cmd_goal):
         d, ref, prev, sat, flips, vr = carry
         cmd, goal = cmd_goal
         q_cmd = core.joint_targets(d.qpos[ids.arm_qpos_adr], cmd)
 
         def sub(_, c):
-            d, ref, prev, sat, flips, vr = c
+            (d, ref, prev, sat, flips, vr), ez = c
             ref, ctrl = core.servo_substep(ref, q_cmd, jnp)
             d = mjx.step(m, d.replace(ctrl=d.ctrl.at[ids.arm_ctrl].set(ctrl)))
             f = d.actuator_force[ids.arm_ctrl]
@@ -160,26 +167,28 @@ def run_mjx(env, trials: Trials) -> TrialLog:
             sat = sat + jnp.any(hi | lo)
             flips = flips + jnp.sum((hi & (prev <= flim[:, 0] + 1e-4)) | (lo & (prev >= flim[:, 1] - 1e-4)))
             vr = jnp.maximum(vr, jnp.max(jnp.abs(d.qvel[ids.arm_dof_adr]) / vmax))
-            return d, ref, f, sat, flips, vr
-        d, ref, prev, sat, flips, vr = jax.lax.fori_loop(0, core.substeps, sub, (d, ref, prev, sat, flips, vr))
+            ez = jnp.maximum(ez, 1000.0 * jnp.abs(d.site_xpos[site][2] - h))
+            return (d, ref, f, sat, flips, vr), ez
+        (d, ref, prev, sat, flips, vr), ez = jax.lax.fori_loop(
+            0, core.substeps, sub, ((d, ref, prev, sat, flips, vr), jnp.zeros(())))
         e = _errors(d.site_xpos[site], d.site_xmat[site], goal, core, jnp)
-        return (d, ref, prev, sat, flips, vr), e
+        return (d, ref, prev, sat, flips, vr), (*e, ez)
 
     def trial(q0, cmds, goal):
         d = init(q0)
         carry = (d, servo.at_rest(q0, jnp), jnp.zeros(7), jnp.zeros((), jnp.int32), jnp.zeros((), jnp.int32),
                  jnp.zeros(()))
-        carry, (e_mm, e_deg) = jax.lax.scan(tick, carry, (cmds, jnp.broadcast_to(goal, (cmds.shape[0], 3))))
-        return e_mm, e_deg, carry[3], carry[4], carry[5]
+        carry, (e_mm, e_deg, e_z) = jax.lax.scan(tick, carry, (cmds, jnp.broadcast_to(goal, (cmds.shape[0], 3))))
+        return e_mm, e_deg, carry[3], carry[4], carry[5], e_z
 
     cmds = jnp.asarray(np.swapaxes(trials.commands, 0, 1), jnp.float32)   # (n, T, 3)
     out = jax.jit(jax.vmap(trial))(jnp.asarray(trials.q_start, jnp.float32), cmds, goals)
-    e_mm, e_deg, sat, flips, vr = (np.asarray(x) for x in out)
-    return TrialLog(e_mm.T, e_deg.T, sat, flips, vr)
+    e_mm, e_deg, sat, flips, vr, e_z = (np.asarray(x) for x in out)
+    return TrialLog(e_mm.T, e_deg.T, sat, flips, vr, e_z.T)
 
 
 def summarize(trials: Trials, log: TrialLog, dt: float) -> dict:
-    """Settled errors (end of the hold), settling times and force-limit counts."""
+    """Settled errors (end of the hold), settling times, height errors on the way and force-limit counts."""
     n = trials.goals.shape[0]
     idx = np.minimum(trials.arrive_tick + trials.hold_ticks, log.err_mm.shape[0] - 1)
     final_mm = log.err_mm[idx, np.arange(n)]
@@ -200,6 +209,7 @@ def summarize(trials: Trials, log: TrialLog, dt: float) -> dict:
         "settled_xy_mm": stats(final_mm),
         "settled_yaw_deg": stats(final_deg),
         "settle_time_s": stats(settle),
+        "height_error_mm": stats(log.err_z_mm.max(axis=0)),   # per trial: its worst tick
         "settled_within_0.5s": int(np.sum(settle <= 0.5)),
         "substeps_at_force_limit": int(log.sat_substeps.sum()),
         "force_limit_flips": int(log.limit_flips.sum()),

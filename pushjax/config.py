@@ -66,6 +66,10 @@ class RandomizationConfig:
 
 
 MAX_SHAPE_DIRECTIONS = 64  # observe_object_shape's upper bound
+# TaskConfig.pusher_height_m's range, m: >= 3 mm (the pusher does not collide with the table, so a
+# lower command would hide a real robot's table strike; the synchronized arm holds the height
+# within ~1 mm), <= 3 cm (the objects are 4 cm tall: the pusher must still meet their faces).
+PUSHER_HEIGHT_RANGE_M = (0.003, 0.030)
 
 
 @dataclass(frozen=True)
@@ -169,7 +173,7 @@ class TaskConfig:
     # acceleration limits, with velocity feed-forward ("velocity_acceleration"), within the
     # velocity limits only ("velocity"), or jumps to it ("step": the arm before 2026-12-15).
     # pushjax.servo says why "velocity_acceleration" is the default (bench/bench_tracking.py).
-    servo_profile: Literal["velocity", "velocity_acceleration", "step"] = "velocity_acceleration"
+    servo_profile: Literal["velocity", "velocity_acceleration", "synchronized", "step"] = "velocity_acceleration"
     # IK (JAX damped least squares).
     ik_iterations: int = 3
     ik_damping: float = 1e-2
@@ -211,6 +215,11 @@ class TaskConfig:
             value = getattr(self, name)
             if value is not None and not math.isfinite(value):
                 raise ConfigError(f"{name} must be a finite number, got {value}")
+        lo, hi = PUSHER_HEIGHT_RANGE_M
+        if not (math.isfinite(self.pusher_height_m) and lo <= self.pusher_height_m <= hi):
+            raise ConfigError(f"pusher height (--pusher-height) must be {lo}-{hi} m above the table (the pusher "
+                              f"does not collide with the table, and pushes objects from 4 cm tall), got "
+                              f"{self.pusher_height_m}")
         for name in ("max_dxy_m", "max_dyaw_rad", "success_radius_m", "control_hz"):
             if not (math.isfinite(getattr(self, name)) and getattr(self, name) > 0):
                 raise ConfigError(f"{name} must be a finite number > 0, got {getattr(self, name)}")

@@ -40,7 +40,7 @@ from typing import NamedTuple
 from pushjax.franka import FRANKA_MAX_JOINT_ACC, FRANKA_MAX_JOINT_TORQUE, FRANKA_MAX_JOINT_VEL  # noqa: F401
 
 # The profiles above; TaskConfig.servo_profile takes one of them.
-SERVO_PROFILES = ("velocity", "velocity_acceleration", "step")
+SERVO_PROFILES = ("velocity", "velocity_acceleration", "synchronized", "step")
 
 
 class ServoReference(NamedTuple):
@@ -80,3 +80,36 @@ def advance(ref: ServoReference, q_target, dt: float, v_max, a_max, xp) -> Servo
     position = ref.position + v * dt
     velocity = v
     return ServoReference(position, velocity)
+
+
+def advance_synchronized(ref: ServoReference, q_target, dt: float, v_max, a_max, xp,
+                         eps: float = 1e-9) -> ServoReference:
+    """One substep of ``dt`` s toward ``q_target`` with every joint moving in step (per-joint
+    ``v_max`` and ``a_max`` still hold): the reference moves along the straight joint-space line
+    to the target, as a time-synchronized generator (franky / Ruckig) makes all joints arrive
+    together. ``advance`` limits each joint alone, so fast joints arrive first and the pusher
+    leaves its height on the way (up to ~12 mm for 2 cm commands: BENCHMARKS.md "Arm height").
+
+    Along the unit direction ``u`` of the remaining error ``e`` the line's limits are the
+    tightest joint's: speed ``min_j v_max_j / |u_j|``, acceleration ``a_line = min_j a_max_j /
+    |u_j|``; the desired velocity is ``u`` times ``min(line speed, braking speed, |e| / dt)``
+    (the braking speed of ``advance`` with ``a_line``). The velocity moves toward it by one
+    common factor of the difference, the largest with every joint's change within
+    ``a_max_j dt``, so from rest the motion stays on the line, and after a new target a
+    velocity left over from the old one turns toward the new line within the acceleration
+    limits. Lands on the target (the last step is ``e``)."""
+    v_max, a_max = xp.asarray(v_max), xp.asarray(a_max)
+    e = q_target - ref.position
+    dist = xp.sqrt(xp.sum(e * e))
+    moving = dist > eps
+    u = e / xp.where(moving, dist, 1.0)
+    au = xp.maximum(xp.abs(u), eps)
+    s_max = xp.min(v_max / au)
+    a_line = xp.min(a_max / au)   # |u| = 1: some |u_j| >= 1/sqrt(7), so this is finite
+    ad = a_line * dt
+    s_stop = ad * (xp.sqrt(0.25 + 2.0 * dist / (ad * dt)) - 0.5)
+    s_des = xp.where(moving, xp.minimum(xp.minimum(s_max, s_stop), dist / dt), 0.0)
+    dv = s_des * u - ref.velocity
+    k = xp.minimum(1.0, xp.min(a_max * dt / xp.maximum(xp.abs(dv), eps)))
+    v = ref.velocity + k * dv
+    return ServoReference(ref.position + v * dt, v)

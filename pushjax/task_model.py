@@ -156,7 +156,8 @@ class TaskModel:
         if profile == "velocity":
             ref = servo.advance(ref, q_cmd, self.substep_dt, servo.FRANKA_MAX_JOINT_VEL, None, xp)
             return ref, ref.position
-        ref = servo.advance(ref, q_cmd, self.substep_dt, servo.FRANKA_MAX_JOINT_VEL, servo.FRANKA_MAX_JOINT_ACC, xp)
+        step = servo.advance_synchronized if profile == "synchronized" else servo.advance
+        ref = step(ref, q_cmd, self.substep_dt, servo.FRANKA_MAX_JOINT_VEL, servo.FRANKA_MAX_JOINT_ACC, xp)
         return ref, ref.position + self.servo_lead_s * ref.velocity
 
     def initial_qpos(self, params: randomization.EpisodeParams, q_arm, xp):

@@ -82,3 +82,50 @@ def test_servo_damping_is_integrable_at_every_workspace_posture():
         mujoco.mj_fullM(m, d, M)
         worst = np.maximum(worst, kv * m.opt.timestep / np.diag(M)[ids.arm_dof_adr])
     assert np.all(worst < 1.0), worst
+
+
+def _run_sync(target, steps=400, ref=None, xp=np):
+    ref = ref or servo.at_rest(xp.zeros(7), xp)
+    pos, vel = [np.asarray(ref.position)], [np.asarray(ref.velocity)]
+    for _ in range(steps):
+        ref = servo.advance_synchronized(ref, xp.asarray(target), DT, V, A, xp)
+        pos.append(np.asarray(ref.position))
+        vel.append(np.asarray(ref.velocity))
+    return np.array(pos), np.array(vel)
+
+
+@pytest.mark.parametrize("target", [np.full(7, 0.3), np.array([0.3, -0.02, 0.5, -1.0, 0.01, 0.2, -0.4]),
+                                    np.array([0.02, 0, 0, 0, 0, 0, 0]), np.full(7, 1e-4), np.full(7, 2.0)])
+def test_synchronized_profile_keeps_every_joint_limit_and_lands(target):
+    pos, vel = _run_sync(target)
+    acc = np.diff(vel, axis=0) / DT
+    assert np.all(np.abs(vel) <= V + 1e-9)
+    assert np.all(np.abs(acc) <= A * (1 + 1e-9))
+    np.testing.assert_allclose(pos[-1], target, atol=1e-12)
+
+
+def test_synchronized_profile_moves_on_the_joint_space_line_and_joints_arrive_together():
+    """From rest every joint is the same fraction of the way at every substep (the per-joint
+    profile lets the fast joints arrive first: checked to fail)."""
+    target = np.array([0.3, -0.02, 0.5, -1.0, 0.01, 0.2, -0.4])
+    for run, straight in ((_run_sync(target)[0], True), (_run(target, A)[0], False)):
+        frac = run / target                                   # (steps, 7) fraction done per joint
+        spread = np.max(frac.max(axis=1) - frac.min(axis=1))
+        assert (spread < 1e-9) if straight else (spread > 0.2), spread
+
+
+def test_synchronized_profile_turns_a_moving_reference_toward_a_new_target():
+    """A new target while moving elsewhere (the policy retargets every 50 ms): the velocity
+    left over turns within the acceleration limits and the reference lands."""
+    pos, vel = _run_sync(np.full(7, 0.5), steps=8)
+    moving = servo.ServoReference(pos[-1], vel[-1])
+    target = np.array([-0.1, 0.2, 0.0, 0.3, -0.2, 0.1, 0.0])
+    pos2, vel2 = _run_sync(target, ref=moving)
+    acc = np.diff(np.vstack([vel[-1:], vel2]), axis=0) / DT
+    assert np.all(np.abs(acc) <= A * (1 + 1e-9)) and np.all(np.abs(vel2) <= V + 1e-9)
+    np.testing.assert_allclose(pos2[-1], target, atol=1e-12)
+
+
+def test_synchronized_profile_numpy_and_jax_agree():
+    target = np.array([0.3, -0.02, 0.5, -1.0, 0.01, 0.2, -0.4])
+    np.testing.assert_allclose(_run_sync(target, 60)[0], _run_sync(target, 60, xp=jnp)[0], atol=2e-5)

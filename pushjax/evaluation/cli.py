@@ -20,7 +20,7 @@ from dataclasses import dataclass
 from pushjax.atomic import atomic_write_json
 from pushjax.cli_args import (EXIT_INTERRUPTED, EXIT_USAGE, RUN_SUBDIRS, Parser, UsageError, add_checkpoint,
                               add_out, add_seed, resolve_checkpoint, writable_file)
-from pushjax.config import BUILTIN_OBJECTS, TRAINING_OBJECT, UNSEEN_OBJECTS, StallExplorationConfig
+from pushjax.config import BUILTIN_OBJECTS, SERVO_PROFILES, TRAINING_OBJECT, UNSEEN_OBJECTS, StallExplorationConfig
 from pushjax.errors import first_line
 from pushjax.evaluation.runner import STALL_MOVE_M, STALL_STEPS
 
@@ -97,6 +97,10 @@ def build_parser() -> argparse.ArgumentParser:
                       help="step limit of every episode, control steps, instead of each policy's own (its "
                            "training's; 100 = 5 s at 20 Hz): an evaluation axis, e.g. whether a time-out "
                            "is a slow push or a stall")
+    what.add_argument("--pusher-height", type=float, metavar="M",
+                      help="TCP (fingertip) height above the table, m, instead of each policy's own (its "
+                           "training's; 0.015): an evaluation axis, the observation has no height. Lower pushes "
+                           "tip tall, narrow objects less (BENCHMARKS.md \"Arm height\")")
     what.add_argument("--episodes", type=int, default=50, metavar="N", help="episodes per object (default 50)")
     add_seed(what, what="episode i uses fold_in(PRNGKey(seed), i)")
     sim = p.add_argument_group("simulator")
@@ -105,6 +109,11 @@ def build_parser() -> argparse.ArgumentParser:
                           "object batched with vmap on MJX")
     sim.add_argument("--impl", choices=["auto", "jax", "warp"], default="auto",
                      help="MJX physics implementation for --backend mjx (default auto: warp if installed)")
+    sim.add_argument("--servo-profile", choices=SERVO_PROFILES, metavar="{" + ",".join(SERVO_PROFILES) + "}",
+                     help="the simulated arm's joint motion generator instead of each policy's own (its "
+                          "training's): synchronized moves every joint in step and holds the pusher's height, "
+                          "velocity_acceleration (every checkpoint before 2026-12-18) limits each joint alone "
+                          "(pushjax.servo; BENCHMARKS.md \"Arm height\")")
     out = p.add_argument_group("output")
     add_out(out, what="figure directory (default runs/eval-<timestamp>)")
     out.add_argument("--json", metavar="FILE",
@@ -257,13 +266,16 @@ def _load_methods(specs: list[str], randomize_target: bool = False) -> list[Meth
     return methods
 
 
-def with_step_limit(methods: list[Method], max_steps: int | None) -> list[Method]:
-    """``methods`` with every task's step limit set to ``max_steps`` (None: each policy's own).
-    The observation has no clock, so a policy runs unchanged under another limit."""
-    if max_steps is None:
+def with_task_overrides(methods: list[Method], max_steps: int | None = None, servo_profile: str | None = None,
+                        pusher_height_m: float | None = None) -> list[Method]:
+    """``methods`` with every task's step limit, arm motion generator and pusher height set to
+    the values given (None: each policy's own). The observation has none of them (no clock, no
+    height, no arm state beyond the pusher's pose), so a policy runs unchanged under others."""
+    fields = {k: v for k, v in (("max_steps", max_steps), ("servo_profile", servo_profile),
+                                ("pusher_height_m", pusher_height_m)) if v is not None}
+    if not fields:
         return methods
-    return [dataclasses.replace(m, task=dataclasses.replace(m.task, max_steps=int(max_steps)).validate())
-            for m in methods]
+    return [dataclasses.replace(m, task=dataclasses.replace(m.task, **fields).validate()) for m in methods]
 
 
 def with_stall_exploration(methods: list[Method]) -> list[Method]:
@@ -338,7 +350,8 @@ def run(args) -> int:
 
     enable_compile_cache()
     objects = _object_specs(args)
-    methods = with_step_limit(_load_methods(specs, args.randomize_target), args.max_steps)
+    methods = with_task_overrides(_load_methods(specs, args.randomize_target), args.max_steps,
+                                  args.servo_profile, args.pusher_height)
     if args.explore_when_stalled:
         methods = with_stall_exploration(methods)
     if args.backend == "mjx":
@@ -519,14 +532,22 @@ def _settings(args) -> dict:
         "ranges": _ranges(args),   # randomization ranges given on the command line; the rest: Table 1
         "randomize_physics": bool(args.randomize_physics),
         "max_steps_override": args.max_steps,  # --max-steps (None: each policy's own; see policy_max_steps)
+        "servo_profile_override": args.servo_profile,      # --servo-profile (None: each policy's own)
+        "pusher_height_override_m": args.pusher_height,    # --pusher-height (None: each policy's own)
         # --explore-when-stalled: the StallExplorationConfig learned policies ran with (None: the mode)
         "explore_when_stalled": dataclasses.asdict(_STALL) if args.explore_when_stalled else None,
     }
 
 
 def _step_limit_note(args) -> str:
-    """``, step limit 200 control steps (--max-steps)`` for the headings when --max-steps is given."""
-    return "" if args.max_steps is None else f", step limit {args.max_steps} control steps (--max-steps)"
+    """``, step limit 200 control steps (--max-steps)`` (and the arm / pusher height overrides)
+    for the headings when they are given."""
+    parts = [] if args.max_steps is None else [f", step limit {args.max_steps} control steps (--max-steps)"]
+    if args.servo_profile is not None:
+        parts.append(f", arm {args.servo_profile} (--servo-profile)")
+    if args.pusher_height is not None:
+        parts.append(f", pusher at {100 * args.pusher_height:g} cm (--pusher-height)")
+    return "".join(parts)
 
 
 def print_report(methods: list[Method], summaries: dict, episodes: int, physics: str, note: str = "") -> None:

@@ -38,6 +38,7 @@ PROCESS_START = time.time()  # metrics' wall_s counts from here: imports, model 
 from pushjax.cli_args import (EXIT_INTERRUPTED, EXIT_USAGE, Parser, add_object, add_out, add_seed,  # noqa: E402
                               finite_nonneg_float, positive_int, seed_int)
 from pushjax.training.presets import DEFAULT_PRESET, PRESETS, UTD_ONE  # noqa: E402  (config only: no JAX)
+from pushjax.config import SERVO_PROFILES, TaskConfig  # noqa: E402  (config only: no JAX)
 
 
 def _alpha(text: str):
@@ -173,6 +174,14 @@ def parser() -> argparse.ArgumentParser:
     t.add_argument("--observe-object-shape", type=int, metavar="K",
                    help="append the object's shape descriptor: its footprint's extent from the centre of "
                         "mass in K base-frame directions, m (paper: no, 0; e.g. 8; pushjax.footprint)")
+    t.add_argument("--pusher-height", type=float, metavar="M",
+                   help="TCP (fingertip) height above the table, m (0.015; PUSHER_HEIGHT_RANGE_M): lower pushes "
+                        "tip tall, narrow objects less (BENCHMARKS.md \"Arm height\")")
+    t.add_argument("--servo-profile", choices=SERVO_PROFILES,
+                   help="the simulated arm's joint motion generator (pushjax.servo; default "
+                        f"{TaskConfig().servo_profile}): synchronized moves every joint in step and holds the "
+                        "pusher's height; velocity_acceleration (every checkpoint before 2026-12-18) limits each "
+                        "joint alone, and the pusher leaves its height by up to ~18 mm on the way")
     t.add_argument("--impl", choices=("auto", "jax", "warp"), default="auto",
                    help="MJX physics backend (auto: warp if installed, else jax)")
     p.add_argument("--devices", type=positive_int, help="local devices to use (default: all)")
@@ -227,7 +236,9 @@ def build_config(args):
         shaping_discount=sac.discount, max_steps=pick(args.max_steps, task_b.max_steps),
         randomize_target=pick(args.randomize_target, task_b.randomize_target),
         observe_object_yaw=pick(args.observe_object_yaw, task_b.observe_object_yaw),
-        observe_object_shape=pick(args.observe_object_shape, task_b.observe_object_shape))
+        observe_object_shape=pick(args.observe_object_shape, task_b.observe_object_shape),
+        pusher_height_m=pick(args.pusher_height, task_b.pusher_height_m),
+        servo_profile=pick(args.servo_profile, task_b.servo_profile))
     rand = base.env.randomization
     if args.object_yaw_range is not None:
         rand = dataclasses.replace(rand, object_yaw_range_rad=tuple(args.object_yaw_range))
