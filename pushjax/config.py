@@ -170,10 +170,14 @@ class TaskConfig:
     contact_force_threshold_n: float = 1e-3
     # The simulated arm's joint motion generator (pushjax.servo): per physics substep the
     # servo reference moves toward the IK target within Franka's joint velocity and
-    # acceleration limits, with velocity feed-forward ("velocity_acceleration"), within the
-    # velocity limits only ("velocity"), or jumps to it ("step": the arm before 2026-12-15).
-    # pushjax.servo says why "velocity_acceleration" is the default (bench/bench_tracking.py).
-    servo_profile: Literal["velocity", "velocity_acceleration", "synchronized", "step"] = "velocity_acceleration"
+    # acceleration limits, with velocity feed-forward. "synchronized" (default since
+    # 2026-12-18): every joint in step, on the straight joint-space line, as the real robot's
+    # time-synchronized generator (franky / Ruckig) moves; the pusher holds its height within
+    # ~1 mm. "velocity_acceleration" (every checkpoint before): each joint limited alone; the
+    # pusher leaves its height by up to ~18 mm on the way (BENCHMARKS.md "Arm height").
+    # "velocity": velocity limits only; "step": jumps to the target (the arm before 2026-12-15).
+    # A checkpoint stores its own profile; eval.py --servo-profile runs it on another.
+    servo_profile: Literal["velocity", "velocity_acceleration", "synchronized", "step"] = "synchronized"
     # IK (JAX damped least squares).
     ik_iterations: int = 3
     ik_damping: float = 1e-2

@@ -6,21 +6,29 @@ its joint controller tracks that trajectory with velocity feed-forward. The simu
 does the same, once per physics substep: the position servos of ``mjcf/panda.xml`` track a
 reference that moves toward the latest IK target. Profiles (``TaskConfig.servo_profile``):
 
-* ``"velocity_acceleration"`` (default): |reference velocity| <= ``FRANKA_MAX_JOINT_VEL`` and
-  |reference acceleration| <= ``FRANKA_MAX_JOINT_ACC``, braking early enough to stop on the
-  target (a time-optimal second-order rate limiter per joint; in discrete time it overshoots
-  a fixed target by < 1e-4 rad and settles on it). The actuators get ``q_ref + (kv/kp) v_ref``,
-  i.e. the force ``kp (q_ref - q) + kv (v_ref - qdot)``: a PD tracking controller
+* ``"synchronized"`` (default since 2026-12-18; ``advance_synchronized``): the same limits per
+  joint, but every joint moves in step, on the straight joint-space line to the target, as the
+  real robot's time-synchronized generator (franky's ``JointWaypointMotion``, Ruckig) makes all
+  joints arrive together. Velocity feed-forward as below.
+* ``"velocity_acceleration"`` (every checkpoint before 2026-12-18; ``advance``):
+  |reference velocity| <= ``FRANKA_MAX_JOINT_VEL`` and |reference acceleration| <=
+  ``FRANKA_MAX_JOINT_ACC`` per joint alone, braking early enough to stop on the target (a
+  time-optimal second-order rate limiter per joint; in discrete time it overshoots a fixed
+  target by < 1e-4 rad and settles on it). The actuators get ``q_ref + (kv/kp) v_ref``, i.e.
+  the force ``kp (q_ref - q) + kv (v_ref - qdot)``: a PD tracking controller
   (``TaskModel.servo_substep``).
 * ``"velocity"``: |reference velocity| <= ``FRANKA_MAX_JOINT_VEL`` only, no feed-forward (a
   velocity that jumps to its limit would kick the arm).
 * ``"step"``: the target is applied at once (the arm before 2026-12-15).
 
-Measured (bench/bench_tracking.py, BENCHMARKS.md "Arm tracking"): with either limited profile
-every benchmark goal settles within 1 mm / 0.5 deg in <= 0.3 s with no torque-limit chatter.
-The default also never touches a torque limit and delivers more of each commanded increment
-(the policy's action moves the *measured* pose, paper Eq. 5, so lag is lost motion): yaw
-actions of 0.2 deliver 108 %, x actions of 0.3 87 % (velocity profile: 93 % and 72 %).
+Measured (bench/bench_tracking.py, BENCHMARKS.md "Arm tracking" and "Arm height"): with any
+limited profile every benchmark goal settles within 1 mm / 0.5 deg in <= 0.3 s with no
+torque-limit chatter; the two with acceleration limits never touch a torque limit and deliver
+more of each commanded increment (the policy's action moves the *measured* pose, paper Eq. 5,
+so lag is lost motion): yaw actions of 0.2 deliver 106-108 %, x actions of 0.3 87-89 %
+(velocity profile: 93 % and 72 %). Only the synchronized one holds the pusher's height on the
+way: its worst height error per trial is <= 1.0 mm against up to 18 mm with each joint limited
+alone (the fast joints arrive first and the path curves, in z as in xy).
 
 Why a generator at all: fed as steps, a 2 cm / 0.1 rad command asked the servos for several
 times their torque limit; clamped, with damping gains far above what a 5 ms step integrates

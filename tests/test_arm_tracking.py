@@ -43,6 +43,21 @@ def test_every_goal_settles_within_1mm_and_half_a_degree_in_half_a_second(shippe
     assert s["settle_time_s"]["max"] <= 0.5
 
 
+def test_the_pusher_holds_its_height_on_the_way(shipped_log):
+    """Every substep of every trial (2 cm / 0.1 rad commands, all yaws) within 2 mm of the
+    pusher height: it pushes at the height it was told, and would not strike a real table."""
+    assert shipped_log.err_z_mm.max() < 2.0, shipped_log.err_z_mm.max()
+
+
+def test_joints_limited_alone_leave_the_height(shipped):
+    """The generator of every checkpoint before 2026-12-18 (shows the check above can fail)."""
+    base = EnvConfig()
+    cfg = dataclasses.replace(base, task=dataclasses.replace(base.task, servo_profile="velocity_acceleration"))
+    core, trials = shipped
+    log = arm_tracking.run_mujoco(TaskModel(cfg, core.scene), trials)
+    assert log.err_z_mm.max() > 5.0
+
+
 def test_no_torque_limit_chatter(shipped_log):
     assert int(shipped_log.limit_flips.sum()) == 0
 

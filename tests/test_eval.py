@@ -5,6 +5,7 @@ a subprocess to check the real exit code and stderr of the script.
 """
 from __future__ import annotations
 
+import dataclasses
 import json
 import pathlib
 import shutil
@@ -604,6 +605,32 @@ def test_without_max_steps_each_policy_keeps_its_own_limit(tmp_path):
                  "--no-figures", "--quiet"]) == 0
     rep = json.loads(js.read_text())
     assert rep["task"]["max_steps"] == 100 and rep["max_steps_override"] is None and rep["policy_max_steps"] == 100
+
+
+def test_arm_profile_and_pusher_height_overrides_reach_the_run_and_are_reported(tmp_path, capsys):
+    js = tmp_path / "r.json"
+    assert main(["--policy", "scripted", "--objects", "block", "--episodes", "1", "--servo-profile",
+                 "velocity_acceleration", "--pusher-height", "0.008", "--json", str(js), "--no-figures",
+                 "--quiet"]) == 0
+    rep, out = json.loads(js.read_text()), capsys.readouterr().out
+    assert rep["task"]["servo_profile"] == "velocity_acceleration" and rep["task"]["pusher_height_m"] == 0.008
+    assert rep["servo_profile_override"] == "velocity_acceleration" and rep["pusher_height_override_m"] == 0.008
+    assert "arm velocity_acceleration (--servo-profile)" in out and "pusher at 0.8 cm (--pusher-height)" in out
+
+
+def test_without_overrides_a_policy_keeps_its_own_arm_and_height(dummy_checkpoint):
+    from pushjax.evaluation.cli import _load_methods, with_task_overrides
+    (m,) = _load_methods([str(dummy_checkpoint)])
+    assert with_task_overrides([m])[0].task == m.task
+    (o,) = with_task_overrides([m], servo_profile="step", pusher_height_m=0.01)
+    assert (o.task.servo_profile, o.task.pusher_height_m) == ("step", 0.01)
+    assert dataclasses.replace(o.task, servo_profile=m.task.servo_profile, pusher_height_m=m.task.pusher_height_m) == m.task
+
+
+@pytest.mark.parametrize("h", ["0.001", "0.05", "nan"])
+def test_a_pusher_height_off_the_range_is_refused(capsys, h):
+    err = _check_error(capsys, main(["--policy", "scripted", "--objects", "block", "--pusher-height", h]))
+    assert "--pusher-height" in err and "0.003-0.03 m" in err
 
 
 @pytest.mark.parametrize("n", ["0", "-5"])

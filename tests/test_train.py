@@ -249,6 +249,9 @@ def test_task_options_and_presets_reach_the_config():
                                                         "--success-margin", "0.005"]))
     assert cfg.env.task.success_bonus == 25.0 and cfg.env.task.max_steps == 80
     assert cfg.env.task.success_margin_m == 0.005
+    arm = train.build_config(train.parser().parse_args(["--servo-profile", "velocity_acceleration",
+                                                        "--pusher-height", "0.01"]))
+    assert (arm.env.task.servo_profile, arm.env.task.pusher_height_m) == ("velocity_acceleration", 0.01)
     paper = train.build_config(train.parser().parse_args(["--preset", "paper"]))
     assert paper.env.task.success_bonus == 0.0  # the paper has no success reward
     assert paper.env.task.success_margin_m == 0.0  # nor a tighter training radius
