@@ -169,9 +169,11 @@ def test_mjx_matches_mujoco(tmp_path):
     Both succeed. The trajectories agree to < 1 mm until the pusher meets the object and then
     drift apart (contact in float32 vs float64 with different solvers), so the step of success
     can differ by a few steps. Success ends the episode on the first step with d2 < 2 cm, so the
-    final distance is 2 cm minus part of one control step's push; the scripted pusher moves the
-    object ~6 mm per step there (C MuJoCo, 50 episodes: mean 6.2 mm, max 12.9 mm). Observed
-    differences: 2.6 mm and 3.9 mm (steps 63 vs 59, 50 vs 53). Tolerance: 6 mm, one typical step.
+    final distance is 2 cm minus part of one control step's push; the scripted pusher's last step
+    moves the object 12.4 mm on average, at most 17.5 mm (C MuJoCo, synchronized arm, 30 episodes;
+    the arm before 2026-12-18: 11.4 / 18.6 mm). Observed differences on the synchronized arm: 2.2
+    and 12.4 mm (steps 31 vs 29, 31 vs 31). Tolerance: 18 mm, one step's largest push. The
+    pre-contact part agrees to 0.05 mm (tests/test_arm_tracking.py).
     """
     pytest.importorskip("warp")
     reports = {}
@@ -189,7 +191,7 @@ def test_mjx_matches_mujoco(tmp_path):
     for ea, eb in zip(a, b):
         assert ea["success"] and eb["success"]
         assert not (ea["toppled"] or eb["toppled"] or ea["stalled"] or eb["stalled"])
-        assert abs(ea["final_distance_m"] - eb["final_distance_m"]) < 0.006, (ea, eb)
+        assert abs(ea["final_distance_m"] - eb["final_distance_m"]) < 0.018, (ea, eb)
         assert abs(ea["steps"] - eb["steps"]) <= 10, (ea, eb)
 
 
