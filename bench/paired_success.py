@@ -38,7 +38,10 @@ PAIRING_KEYS = ("seed", "episodes_per_object", "ranges", "randomize_physics", "b
 UNPAIRED_TASK_FIELDS = frozenset({
     "reward", "contact_lambda", "failure_penalty", "success_bonus", "progress_shaping_per_m",
     "reach_shaping_per_m", "shaping_discount", "contact_reward_floor", "contact_force_threshold_n",
-    "observe_object_yaw", "observe_object_shape"})
+    "observe_object_yaw", "observe_object_shape",
+    # the arm it runs on (eval.py --servo-profile, --pusher-height): the same draws (object, physics,
+    # target, pusher start xy), the pusher at another height or moved by another generator
+    "servo_profile", "pusher_height_m"})
 
 
 class ReportError(Exception):

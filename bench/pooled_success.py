@@ -51,6 +51,10 @@ def pooled(reports: list[tuple[str, dict]]) -> dict[str, tuple[int, int]]:
         if rep.get("explore_when_stalled") != first.get("explore_when_stalled"):
             raise ReportError(f"{path}: explore_when_stalled is {rep.get('explore_when_stalled')!r}, but "
                               f"{first_path} has {first.get('explore_when_stalled')!r}: another behaviour")
+        if rep.get("task") != first.get("task"):  # e.g. --servo-profile / --pusher-height, which pairing allows
+            changed = sorted(k for k in {*rep.get("task", {}), *first.get("task", {})}
+                             if rep.get("task", {}).get(k) != first.get("task", {}).get(k))
+            raise ReportError(f"{path}: task {', '.join(changed)} differ from {first_path}'s: another behaviour")
         other = settings(rep)
         if other.keys() != base.keys():
             raise ReportError(f"{path}: {', '.join(sorted(other.keys() ^ base.keys()))} recorded by only one of "

@@ -57,6 +57,13 @@ def test_a_different_reward_still_pairs(real):
     assert paired.paired_rows(real, other)
 
 
+def test_another_arm_or_pusher_height_still_pairs(real):
+    """eval.py --servo-profile / --pusher-height play the same draws on another arm."""
+    other = copy.deepcopy(real)
+    other["task"].update(servo_profile="step", pusher_height_m=real["task"]["pusher_height_m"] / 2)
+    assert paired.paired_rows(real, other)
+
+
 def test_a_setting_neither_report_records_is_named_unchecked(real):
     old = copy.deepcopy(real)
     del old["randomize_physics"]

@@ -60,6 +60,13 @@ def test_another_behaviour_of_the_same_checkpoint_is_refused(real):
         pooled.pooled([("a", _seeded(real, 0)), ("b", other)])
 
 
+def test_the_same_checkpoint_on_another_arm_or_height_is_refused(real):
+    other = _seeded(real, 1)
+    other["task"] = {**real["task"], "pusher_height_m": 0.008}
+    with pytest.raises(pooled.ReportError, match="task pusher_height_m differ"):
+        pooled.pooled([("a", _seeded(real, 0)), ("b", other)])
+
+
 def test_a_setting_only_one_report_records_is_refused(real):
     other = _seeded(real, 1)
     del other["episodes_per_object"]
