@@ -221,9 +221,9 @@ class TaskConfig:
                 raise ConfigError(f"{name} must be a finite number, got {value}")
         lo, hi = PUSHER_HEIGHT_RANGE_M
         if not (math.isfinite(self.pusher_height_m) and lo <= self.pusher_height_m <= hi):
-            raise ConfigError(f"pusher height (--pusher-height) must be {lo}-{hi} m above the table (the pusher "
-                              f"does not collide with the table, and pushes objects from 4 cm tall), got "
-                              f"{self.pusher_height_m}")
+            raise ConfigError(f"pusher height (pusher_height_m, --pusher-height) must be {lo}-{hi} m above the "
+                              f"table (the pusher does not collide with the table; above 3 cm it would miss the "
+                              f"faces of the 4 cm tall objects), got {self.pusher_height_m}")
         for name in ("max_dxy_m", "max_dyaw_rad", "success_radius_m", "control_hz"):
             if not (math.isfinite(getattr(self, name)) and getattr(self, name) > 0):
                 raise ConfigError(f"{name} must be a finite number > 0, got {getattr(self, name)}")

@@ -96,7 +96,7 @@ def advance_synchronized(ref: ServoReference, q_target, dt: float, v_max, a_max,
     ``v_max`` and ``a_max`` still hold): the reference moves along the straight joint-space line
     to the target, as a time-synchronized generator (franky / Ruckig) makes all joints arrive
     together. ``advance`` limits each joint alone, so fast joints arrive first and the pusher
-    leaves its height on the way (up to ~12 mm for 2 cm commands: BENCHMARKS.md "Arm height").
+    leaves its height on the way (up to 18 mm for 2 cm commands: BENCHMARKS.md "Arm height").
 
     Along the unit direction ``u`` of the remaining error ``e`` the line's limits are the
     tightest joint's: speed ``min_j v_max_j / |u_j|``, acceleration ``a_line = min_j a_max_j /
@@ -105,19 +105,26 @@ def advance_synchronized(ref: ServoReference, q_target, dt: float, v_max, a_max,
     common factor of the difference, the largest with every joint's change within
     ``a_max_j dt``, so from rest the motion stays on the line, and after a new target a
     velocity left over from the old one turns toward the new line within the acceleration
-    limits. Lands on the target (the last step is ``e``)."""
+    limits. Lands on the target (the last step is ``e``).
+
+    Known limit (review, 2026-12-18): ``s_stop`` assumes the velocity lies along ``u``; after a
+    turn the common factor is held back by the sideways part, so the line brakes more slowly
+    than ``a_line`` and a joint overshoots the new target more than ``advance``'s would (per
+    joint, smooth targets with a final turn: median 0.6 mrad, p95 5 mrad past it, against 0.06 /
+    0.7).
+    It converges and stays within every limit; the pusher stays within 1.0 mm of its height."""
     v_max, a_max = xp.asarray(v_max), xp.asarray(a_max)
-    e = q_target - ref.position
-    dist = xp.sqrt(xp.sum(e * e))
+    e = q_target - ref.position                      # (..., 7): reductions over the last axis
+    dist = xp.sqrt(xp.sum(e * e, axis=-1, keepdims=True))
     moving = dist > eps
     u = e / xp.where(moving, dist, 1.0)
     au = xp.maximum(xp.abs(u), eps)
-    s_max = xp.min(v_max / au)
-    a_line = xp.min(a_max / au)   # |u| = 1: some |u_j| >= 1/sqrt(7), so this is finite
+    s_max = xp.min(v_max / au, axis=-1, keepdims=True)
+    a_line = xp.min(a_max / au, axis=-1, keepdims=True)   # |u| = 1: some |u_j| >= 1/sqrt(7): finite
     ad = a_line * dt
     s_stop = ad * (xp.sqrt(0.25 + 2.0 * dist / (ad * dt)) - 0.5)
     s_des = xp.where(moving, xp.minimum(xp.minimum(s_max, s_stop), dist / dt), 0.0)
     dv = s_des * u - ref.velocity
-    k = xp.minimum(1.0, xp.min(a_max * dt / xp.maximum(xp.abs(dv), eps)))
+    k = xp.minimum(1.0, xp.min(a_max * dt / xp.maximum(xp.abs(dv), eps), axis=-1, keepdims=True))
     v = ref.velocity + k * dv
     return ServoReference(ref.position + v * dt, v)

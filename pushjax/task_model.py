@@ -147,8 +147,8 @@ class TaskModel:
     def servo_substep(self, ref: servo.ServoReference, q_cmd, xp) -> tuple[servo.ServoReference, object]:
         """One physics substep of the arm's motion generator toward the IK targets ``q_cmd``
         (``task.servo_profile``; see ``pushjax.servo``): the new reference and the arm
-        actuators' controls (7,) for this substep. With ``velocity_acceleration`` the controls
-        carry velocity feed-forward (a smooth reference velocity); otherwise the position
+        actuators' controls (7,) for this substep. With ``synchronized`` and ``velocity_acceleration``
+        the controls carry velocity feed-forward (a smooth reference velocity); otherwise the position
         alone (a velocity that jumps to its limit would kick the arm)."""
         profile = self.task_cfg.servo_profile
         if profile == "step":

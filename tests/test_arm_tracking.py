@@ -93,3 +93,4 @@ def test_mjx_tracks_like_c_mujoco(shipped, shipped_log):
     log = arm_tracking.run_mjx(PushEnv(EnvConfig(), max_worlds=4), sub)
     np.testing.assert_allclose(log.err_mm, shipped_log.err_mm[:, :4], atol=0.05)
     np.testing.assert_allclose(log.err_deg, shipped_log.err_deg[:, :4], atol=0.05)
+    np.testing.assert_allclose(log.err_z_mm, shipped_log.err_z_mm[:, :4], atol=0.05)

@@ -172,8 +172,9 @@ def test_mjx_matches_mujoco(tmp_path):
     final distance is 2 cm minus part of one control step's push; the scripted pusher's last step
     moves the object 12.4 mm on average, at most 17.5 mm (C MuJoCo, synchronized arm, 30 episodes;
     the arm before 2026-12-18: 11.4 / 18.6 mm). Observed differences on the synchronized arm: 2.2
-    and 12.4 mm (steps 31 vs 29, 31 vs 31). Tolerance: 18 mm, one step's largest push. The
-    pre-contact part agrees to 0.05 mm (tests/test_arm_tracking.py).
+    and 12.4 mm (steps 31 vs 29, 31 vs 31). Tolerance: 18 mm, one step's largest push: with both
+    episodes ending inside 2 cm this checks little beyond success on both; the arm's own parity
+    (free space, 0.05 mm, height included) is tests/test_arm_tracking.py's.
     """
     pytest.importorskip("warp")
     reports = {}
@@ -617,6 +618,7 @@ def test_arm_profile_and_pusher_height_overrides_reach_the_run_and_are_reported(
     rep, out = json.loads(js.read_text()), capsys.readouterr().out
     assert rep["task"]["servo_profile"] == "velocity_acceleration" and rep["task"]["pusher_height_m"] == 0.008
     assert rep["servo_profile_override"] == "velocity_acceleration" and rep["pusher_height_override_m"] == 0.008
+    assert rep["policy_servo_profile"] == "synchronized" and rep["policy_pusher_height_m"] == 0.015  # its own
     assert "arm velocity_acceleration (--servo-profile)" in out and "pusher at 0.8 cm (--pusher-height)" in out
 
 

@@ -108,6 +108,29 @@ def test_deploy_pushes_to_where_the_tag_lies(tmp_path, capsys):
     assert np.allclose(s["target_xy"], [0.54, -0.08], atol=2e-3)
 
 
+@needs_render
+@pytest.mark.slow
+def test_a_pusher_hiding_the_object_tag_stops_deploy_safely(tmp_path, capsys):
+    """At (0.52, -0.08) the scripted pusher overshoots in y and walks round the object; the hand
+    hides the object's tag for more than --max-lost-frames (3) frames: a safety stop, rc 1,
+    with the cause in summary.json (not a push on a stale pose)."""
+    from pushjax.real.handeye import HandEyeCalibration
+    tagged = sim_scene.build_tagged_scene("block")
+    m = tagged.scene.model
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    calib = tmp_path / "calib.json"
+    HandEyeCalibration(T_base_cam=sim_scene.true_T_base_cam(m, d)).save(calib)
+    deploy_cli.record_calibration_camera(calib, tagged.intrinsics)
+    out = tmp_path / "run"
+    rc = deploy_cli.main(["run", "--robot", "sim", "--perception", "camera", "--calibration", str(calib),
+                          "--target", "0.52", "-0.08", "--target-tag", "6", "--fast", "--max-ticks", "160",
+                          "--out", str(out)])
+    capsys.readouterr()
+    s = json.loads((out / "summary.json").read_text())
+    assert rc == 1 and s["success"] is False and "tag lost" in s["cause"], s
+
+
 def test_a_target_tag_id_the_simulated_object_uses_is_refused(tmp_path, capsys):
     rc = deploy_cli.main(["run", "--robot", "sim", "--perception", "camera", "--target-tag", "2",
                           "--calibration", str(tmp_path / "c.json"), "--fast", "--out", str(tmp_path / "o")])

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 from pushjax.atomic import atomic_write_json
 from pushjax.cli_args import (EXIT_INTERRUPTED, EXIT_USAGE, RUN_SUBDIRS, Parser, UsageError, add_checkpoint,
                               add_out, add_seed, resolve_checkpoint, writable_file)
-from pushjax.config import BUILTIN_OBJECTS, SERVO_PROFILES, TRAINING_OBJECT, UNSEEN_OBJECTS, StallExplorationConfig
+from pushjax.config import BUILTIN_OBJECTS, PUSHER_HEIGHT_RANGE_M, SERVO_PROFILES, TRAINING_OBJECT, UNSEEN_OBJECTS, StallExplorationConfig
 from pushjax.errors import first_line
 from pushjax.evaluation.runner import STALL_MOVE_M, STALL_STEPS
 
@@ -98,8 +98,9 @@ def build_parser() -> argparse.ArgumentParser:
                            "training's; 100 = 5 s at 20 Hz): an evaluation axis, e.g. whether a time-out "
                            "is a slow push or a stall")
     what.add_argument("--pusher-height", type=float, metavar="M",
-                      help="TCP (fingertip) height above the table, m, instead of each policy's own (its "
-                           "training's; 0.015): an evaluation axis, the observation has no height. Lower pushes "
+                      help=f"TCP (fingertip) height above the table, m ({PUSHER_HEIGHT_RANGE_M[0]}-"
+                           f"{PUSHER_HEIGHT_RANGE_M[1]}), instead of each policy's own (its training's; 0.015 for "
+                           "every checkpoint before 2026-12-18): an evaluation axis, the observation has no height. Lower pushes "
                            "tip tall, narrow objects less (BENCHMARKS.md \"Arm height\")")
     what.add_argument("--episodes", type=int, default=50, metavar="N", help="episodes per object (default 50)")
     add_seed(what, what="episode i uses fold_in(PRNGKey(seed), i)")
@@ -630,6 +631,8 @@ def build_report(args, methods: list[Method], summaries: dict, physics: str, fig
     def one(m: Method) -> dict:
         return {"checkpoint": m.spec, "method": m.name, "task": to_dict(m.task),
                 "policy_max_steps": m.policy.task.max_steps,
+                "policy_servo_profile": m.policy.task.servo_profile,
+                "policy_pusher_height_m": m.policy.task.pusher_height_m,
                 "policy_success_margin_m": m.policy.task.success_margin_m,
                 "objects": summaries[m.name]}
 

@@ -38,7 +38,7 @@ PROCESS_START = time.time()  # metrics' wall_s counts from here: imports, model 
 from pushjax.cli_args import (EXIT_INTERRUPTED, EXIT_USAGE, Parser, add_object, add_out, add_seed,  # noqa: E402
                               finite_nonneg_float, positive_int, seed_int)
 from pushjax.training.presets import DEFAULT_PRESET, PRESETS, UTD_ONE  # noqa: E402  (config only: no JAX)
-from pushjax.config import SERVO_PROFILES, TaskConfig  # noqa: E402  (config only: no JAX)
+from pushjax.config import PUSHER_HEIGHT_RANGE_M, SERVO_PROFILES, TaskConfig  # noqa: E402  (config only: no JAX)
 
 
 def _alpha(text: str):
@@ -175,8 +175,9 @@ def parser() -> argparse.ArgumentParser:
                    help="append the object's shape descriptor: its footprint's extent from the centre of "
                         "mass in K base-frame directions, m (paper: no, 0; e.g. 8; pushjax.footprint)")
     t.add_argument("--pusher-height", type=float, metavar="M",
-                   help="TCP (fingertip) height above the table, m (0.015; PUSHER_HEIGHT_RANGE_M): lower pushes "
-                        "tip tall, narrow objects less (BENCHMARKS.md \"Arm height\")")
+                   help=f"TCP (fingertip) height above the table, m ({TaskConfig().pusher_height_m}; "
+                        f"{PUSHER_HEIGHT_RANGE_M[0]}-{PUSHER_HEIGHT_RANGE_M[1]}): lower pushes tip tall, narrow "
+                        "objects less (BENCHMARKS.md \"Arm height\")")
     t.add_argument("--servo-profile", choices=SERVO_PROFILES,
                    help="the simulated arm's joint motion generator (pushjax.servo; default "
                         f"{TaskConfig().servo_profile}): synchronized moves every joint in step and holds the "
