@@ -174,7 +174,7 @@ class TaskConfig:
     # 2026-12-18): every joint in step, on the straight joint-space line, as the real robot's
     # time-synchronized generator (franky / Ruckig) moves; the pusher holds its height within
     # ~1 mm. "velocity_acceleration" (every checkpoint before): each joint limited alone; the
-    # pusher leaves its height by up to ~18 mm on the way (BENCHMARKS.md "Arm height").
+    # pusher leaves its height by up to ~18 mm on the way (BENCHMARKS.md "The arm did not hold the pusher's height").
     # "velocity": velocity limits only; "step": jumps to the target (the arm before 2026-12-15).
     # A checkpoint stores its own profile; eval.py --servo-profile runs it on another.
     servo_profile: Literal["velocity", "velocity_acceleration", "synchronized", "step"] = "synchronized"

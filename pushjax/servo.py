@@ -21,7 +21,7 @@ reference that moves toward the latest IK target. Profiles (``TaskConfig.servo_p
   velocity that jumps to its limit would kick the arm).
 * ``"step"``: the target is applied at once (the arm before 2026-12-15).
 
-Measured (bench/bench_tracking.py, BENCHMARKS.md "Arm tracking" and "Arm height"): with any
+Measured (bench/bench_tracking.py, BENCHMARKS.md "Arm tracking" and "The arm did not hold the pusher's height"): with any
 limited profile every benchmark goal settles within 1 mm / 0.5 deg in <= 0.3 s with no
 torque-limit chatter; the two with acceleration limits never touch a torque limit and deliver
 more of each commanded increment (the policy's action moves the *measured* pose, paper Eq. 5,
@@ -96,7 +96,7 @@ def advance_synchronized(ref: ServoReference, q_target, dt: float, v_max, a_max,
     ``v_max`` and ``a_max`` still hold): the reference moves along the straight joint-space line
     to the target, as a time-synchronized generator (franky / Ruckig) makes all joints arrive
     together. ``advance`` limits each joint alone, so fast joints arrive first and the pusher
-    leaves its height on the way (up to 18 mm for 2 cm commands: BENCHMARKS.md "Arm height").
+    leaves its height on the way (up to 18 mm for 2 cm commands: BENCHMARKS.md "The arm did not hold the pusher's height").
 
     Along the unit direction ``u`` of the remaining error ``e`` the line's limits are the
     tightest joint's: speed ``min_j v_max_j / |u_j|``, acceleration ``a_line = min_j a_max_j /

@@ -411,7 +411,7 @@ def test_compare_names_the_checkpoint_with_the_highest_lowest_success(capsys):
 
 
 @pytest.mark.parametrize("name", ["contact_family_anyyaw", "contact_family_ft30", "contact_family_anywhere",
-                                  "contact_family_anywhere_ft2"])
+                                  "contact_family_anywhere_ft2", "contact_family_sync"])
 def test_shipped_any_yaw_checkpoint_pushes_from_turned_starts(name):
     """checkpoints/contact_family_anyyaw and its fine-tunes contact_family_ft30, contact_family_anywhere
     and contact_family_anywhere_ft2 (all trained with --object-yaw-range -pi pi) on C MuJoCo: the
@@ -690,7 +690,16 @@ def test_a_training_success_margin_does_not_judge_the_evaluation(dummy_checkpoin
     assert rep["task"]["success_margin_m"] == 0.0 and rep["policy_success_margin_m"] == 0.005
 
 
-@pytest.mark.parametrize("name", ["contact_family_anywhere", "contact_family_anywhere_ft2"])
+def test_the_synchronized_arm_checkpoint_runs_on_its_own_arm_and_height():
+    """checkpoints/contact_family_sync was trained on the synchronized arm with the pusher at 8 mm;
+    every evaluation and deployment of it runs there unless told otherwise."""
+    from pushjax.policy import load_policy
+    task = load_policy(REPO / "checkpoints" / "contact_family_sync").task
+    assert (task.servo_profile, task.pusher_height_m) == ("synchronized", 0.008)
+    assert load_policy(REPO / "checkpoints" / "contact_family_anywhere_ft2").task.servo_profile == "velocity_acceleration"
+
+
+@pytest.mark.parametrize("name", ["contact_family_anywhere", "contact_family_anywhere_ft2", "contact_family_sync"])
 def test_shipped_anywhere_checkpoint_pushes_from_starts_anywhere(name):
     """checkpoints/contact_family_anywhere and its fine-tune contact_family_anywhere_ft2 (half their
     training starts anywhere, a 1.5 cm training radius) push a T home from pushers started anywhere

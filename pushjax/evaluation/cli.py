@@ -101,7 +101,7 @@ def build_parser() -> argparse.ArgumentParser:
                       help=f"TCP (fingertip) height above the table, m ({PUSHER_HEIGHT_RANGE_M[0]}-"
                            f"{PUSHER_HEIGHT_RANGE_M[1]}), instead of each policy's own (its training's; 0.015 for "
                            "every checkpoint before 2026-12-18): an evaluation axis, the observation has no height. Lower pushes "
-                           "tip tall, narrow objects less (BENCHMARKS.md \"Arm height\")")
+                           "tip tall, narrow objects less (BENCHMARKS.md \"The arm did not hold the pusher's height\")")
     what.add_argument("--episodes", type=int, default=50, metavar="N", help="episodes per object (default 50)")
     add_seed(what, what="episode i uses fold_in(PRNGKey(seed), i)")
     sim = p.add_argument_group("simulator")
@@ -114,7 +114,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="the simulated arm's joint motion generator instead of each policy's own (its "
                           "training's): synchronized moves every joint in step and holds the pusher's height, "
                           "velocity_acceleration (every checkpoint before 2026-12-18) limits each joint alone "
-                          "(pushjax.servo; BENCHMARKS.md \"Arm height\")")
+                          "(pushjax.servo; BENCHMARKS.md \"The arm did not hold the pusher's height\")")
     out = p.add_argument_group("output")
     add_out(out, what="figure directory (default runs/eval-<timestamp>)")
     out.add_argument("--json", metavar="FILE",

@@ -177,7 +177,7 @@ def parser() -> argparse.ArgumentParser:
     t.add_argument("--pusher-height", type=float, metavar="M",
                    help=f"TCP (fingertip) height above the table, m ({TaskConfig().pusher_height_m}; "
                         f"{PUSHER_HEIGHT_RANGE_M[0]}-{PUSHER_HEIGHT_RANGE_M[1]}): lower pushes tip tall, narrow "
-                        "objects less (BENCHMARKS.md \"Arm height\")")
+                        "objects less (BENCHMARKS.md \"The arm did not hold the pusher's height\")")
     t.add_argument("--servo-profile", choices=SERVO_PROFILES,
                    help="the simulated arm's joint motion generator (pushjax.servo; default "
                         f"{TaskConfig().servo_profile}): synchronized moves every joint in step and holds the "
