@@ -11,11 +11,12 @@ A = np.asarray(servo.FRANKA_MAX_JOINT_ACC)
 DT = 0.005
 
 
-def _run(target, a_max, steps=400, xp=np):
-    ref = servo.at_rest(xp.zeros(7), xp)
+def _run(target, a_max, steps=400, xp=np, ref=None, advance=servo.advance):
+    """Positions and velocities (steps + 1, 7) of ``advance`` from ``ref`` (default: at rest at 0)."""
+    ref = ref or servo.at_rest(xp.zeros(7), xp)
     pos, vel = [np.asarray(ref.position)], [np.asarray(ref.velocity)]
     for _ in range(steps):
-        ref = servo.advance(ref, xp.asarray(target), DT, V, a_max, xp)
+        ref = advance(ref, xp.asarray(target), DT, V, a_max, xp)
         pos.append(np.asarray(ref.position))
         vel.append(np.asarray(ref.velocity))
     return np.array(pos), np.array(vel)
@@ -85,13 +86,7 @@ def test_servo_damping_is_integrable_at_every_workspace_posture():
 
 
 def _run_sync(target, steps=400, ref=None, xp=np):
-    ref = ref or servo.at_rest(xp.zeros(7), xp)
-    pos, vel = [np.asarray(ref.position)], [np.asarray(ref.velocity)]
-    for _ in range(steps):
-        ref = servo.advance_synchronized(ref, xp.asarray(target), DT, V, A, xp)
-        pos.append(np.asarray(ref.position))
-        vel.append(np.asarray(ref.velocity))
-    return np.array(pos), np.array(vel)
+    return _run(target, A, steps, xp, ref, servo.advance_synchronized)
 
 
 @pytest.mark.parametrize("target", [np.full(7, 0.3), np.array([0.3, -0.02, 0.5, -1.0, 0.01, 0.2, -0.4]),
