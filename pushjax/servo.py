@@ -109,10 +109,14 @@ def advance_synchronized(ref: ServoReference, q_target, dt: float, v_max, a_max,
 
     Known limit (review, 2026-12-18): ``s_stop`` assumes the velocity lies along ``u``; after a
     turn the common factor is held back by the sideways part, so the line brakes more slowly
-    than ``a_line`` and a joint overshoots the new target more than ``advance``'s would (per
-    joint, smooth targets with a final turn: median 0.6 mrad, p95 5 mrad past it, against 0.06 /
-    0.7).
-    It converges and stays within every limit; the pusher stays within 1.0 mm of its height."""
+    than ``a_line`` and a joint overshoots the new target more than ``advance``'s would: targets
+    random-walking 0.03 rad per joint every 10 substeps, then held, overshoot the last one by a
+    median 7.4 mrad (p95 24, max 41) against 0.05 (p95 0.8) per joint alone. It converges and
+    stays within every limit; the pusher stayed within 1.01 mm of its height in the tracking
+    trials and the policy's episodes. A variant that rate-limits the line speed and clips the
+    velocity change per joint overshoots 0.02 mrad (p95 0.05) and is as straight from rest
+    (NOTES.md, twenty-sixth session); not adopted yet: every synchronized-arm figure so far ran
+    on this one."""
     v_max, a_max = xp.asarray(v_max), xp.asarray(a_max)
     e = q_target - ref.position                      # (..., 7): reductions over the last axis
     dist = xp.sqrt(xp.sum(e * e, axis=-1, keepdims=True))
