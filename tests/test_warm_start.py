@@ -180,3 +180,18 @@ def test_a_checkpoint_whose_config_is_malformed_is_a_one_line_error(tmp_path):
         load_policy(d, TaskConfig())
     with pytest.raises(ConfigError, match="configuration does not parse"):
         warm_start.check(TrainConfig(), d)
+
+
+def test_a_fine_tune_on_another_arm_or_height_is_noted():
+    """Every checkpoint before 2026-12-18 was trained on the per-joint arm at 1.5 cm; a fine-tune
+    of one on today's defaults learns on the synchronized arm: said in one line, not refused."""
+    repo = pathlib.Path(__file__).resolve().parent.parent
+    old = repo / "checkpoints" / "contact_family_anywhere_ft2"
+    src = ckpt.load(old).config
+    same = dataclasses.replace(src, init_from=str(old))
+    assert warm_start.arm_note(same, old) is None
+    moved = dataclasses.replace(same, env=dataclasses.replace(
+        src.env, task=dataclasses.replace(src.env.task, servo_profile="synchronized", pusher_height_m=0.008)))
+    note = warm_start.arm_note(moved, old)
+    assert note.startswith("note: --init-from") and "velocity_acceleration -> synchronized" in note
+    assert "0.015 -> 0.008 m" in note and len(note.splitlines()) == 1

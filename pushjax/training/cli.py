@@ -336,6 +336,9 @@ def run_config(args):
         from pushjax.training import warm_start  # noqa: PLC0415
 
         warm_start.check(cfg, cfg.init_from)
+        note = warm_start.arm_note(cfg, cfg.init_from)
+        if note and not args.print_config:
+            print(note, file=sys.stderr)
     if args.print_config:
         return cfg, out
     if (out / "last").exists():

@@ -79,6 +79,18 @@ def check(cfg: TrainConfig, directory: str | pathlib.Path) -> str:
     return what
 
 
+def arm_note(cfg: TrainConfig, directory: str | pathlib.Path) -> str | None:
+    """A one-line note when ``directory``'s run had another arm (servo profile) or pusher height
+    than ``cfg``: a fine-tune then learns on a different arm (every checkpoint before 2026-12-18
+    was trained on ``velocity_acceleration``; the default is now ``synchronized``). None if alike."""
+    _, src = _source(pathlib.Path(directory))
+    a, b = src.env.task, cfg.env.task
+    parts = [f"arm {a.servo_profile} -> {b.servo_profile} (--servo-profile)"] if a.servo_profile != b.servo_profile else []
+    if a.pusher_height_m != b.pusher_height_m:
+        parts.append(f"pusher height {a.pusher_height_m} -> {b.pusher_height_m} m (--pusher-height)")
+    return f"note: --init-from {directory} was trained with another {'; '.join(parts)}" if parts else None
+
+
 def apply(state, directory: str | pathlib.Path, learn_alpha: bool):
     """``state`` (a fresh, unreplicated LearnerState) with the networks of ``directory``'s
     checkpoint (see the module docstring; ``learn_alpha``: this run learns alpha). Only the
