@@ -113,7 +113,7 @@ def advance_synchronized(ref: ServoReference, q_target, dt: float, v_max, a_max,
     random-walking 0.03 rad per joint every 10 substeps, then held, overshoot the last one by a
     median 7.4 mrad (p95 24, max 41) against 0.05 (p95 0.8) per joint alone. It converges and
     stays within every limit; the pusher stayed within 1.01 mm of its height in the tracking
-    trials and the policy's episodes. A variant that rate-limits the line speed and clips the
+    trials (and within 1.0 mm in 10 of ft2's eval02 episodes at 1.5 cm). A variant that rate-limits the line speed and clips the
     velocity change per joint overshoots 0.02 mrad (p95 0.05) and is as straight from rest
     (NOTES.md, twenty-sixth session); not adopted yet: every synchronized-arm figure so far ran
     on this one."""
