@@ -12,8 +12,9 @@ Measured per trial: the settled error at the end of the hold (xy mm, yaw deg), t
 time (from the tick the command reaches the goal until the error stays within the
 tolerance), the height error on the way (|TCP z - task.pusher_height_m|, worst substep of each
 tick: the pusher must stay at its height while it moves, or it would push higher or lower, or
-dip into the table that it does not collide with), substeps with any arm actuator at its force limit, and "limit flips": substeps
-where an actuator's force went from one force limit to the opposite one (the chatter).
+dip into the table that it does not collide with), substeps with any arm actuator at its force
+limit, and "limit flips": substeps where an actuator's force went from one force limit to the
+opposite one (the chatter).
 Units in names: m, mm, rad, deg, s.
 """
 from __future__ import annotations
@@ -188,7 +189,8 @@ def run_mjx(env, trials: Trials) -> TrialLog:
 
 
 def summarize(trials: Trials, log: TrialLog, dt: float) -> dict:
-    """Settled errors (end of the hold), settling times, height errors on the way and force-limit counts."""
+    """Settled errors (end of the hold), settling times, height errors on the way and
+    force-limit counts."""
     n = trials.goals.shape[0]
     idx = np.minimum(trials.arrive_tick + trials.hold_ticks, log.err_mm.shape[0] - 1)
     final_mm = log.err_mm[idx, np.arange(n)]

@@ -174,7 +174,8 @@ class TaskConfig:
     # 2026-12-18): every joint in step, on the straight joint-space line, as the real robot's
     # time-synchronized generator (franky / Ruckig) moves; the pusher holds its height within
     # ~1 mm. "velocity_acceleration" (every checkpoint before): each joint limited alone; the
-    # pusher leaves its height by up to ~18 mm on the way (BENCHMARKS.md "The arm did not hold the pusher's height").
+    # pusher leaves its height by up to ~18 mm on the way (BENCHMARKS.md "The arm did not hold
+    # the pusher's height").
     # "velocity": velocity limits only; "step": jumps to the target (the arm before 2026-12-15).
     # A checkpoint stores its own profile; eval.py --servo-profile runs it on another.
     servo_profile: Literal["velocity", "velocity_acceleration", "synchronized", "step"] = "synchronized"
@@ -222,8 +223,8 @@ class TaskConfig:
         lo, hi = PUSHER_HEIGHT_RANGE_M
         if not (math.isfinite(self.pusher_height_m) and lo <= self.pusher_height_m <= hi):
             raise ConfigError(f"pusher height (pusher_height_m, --pusher-height) must be {lo}-{hi} m above the "
-                              f"table (the pusher does not collide with the table; above 3 cm it would miss the "
-                              f"faces of the 4 cm tall objects), got {self.pusher_height_m}")
+                              f"table (the pusher does not collide with the table; above {100 * hi:g} cm it would "
+                              f"miss the faces of the 4 cm tall objects), got {self.pusher_height_m}")
         for name in ("max_dxy_m", "max_dyaw_rad", "success_radius_m", "control_hz"):
             if not (math.isfinite(getattr(self, name)) and getattr(self, name) > 0):
                 raise ConfigError(f"{name} must be a finite number > 0, got {getattr(self, name)}")

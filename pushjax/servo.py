@@ -21,13 +21,13 @@ reference that moves toward the latest IK target. Profiles (``TaskConfig.servo_p
   velocity that jumps to its limit would kick the arm).
 * ``"step"``: the target is applied at once (the arm before 2026-12-15).
 
-Measured (bench/bench_tracking.py, BENCHMARKS.md "Arm tracking" and "The arm did not hold the pusher's height"): with any
-limited profile every benchmark goal settles within 1 mm / 0.5 deg in <= 0.3 s with no
+Measured (bench/bench_tracking.py, BENCHMARKS.md "Arm tracking" and "The arm did not hold the
+pusher's height"): with any limited profile every benchmark goal settles within 1 mm / 0.5 deg in <= 0.3 s with no
 torque-limit chatter; the two with acceleration limits never touch a torque limit and deliver
 more of each commanded increment (the policy's action moves the *measured* pose, paper Eq. 5,
 so lag is lost motion): yaw actions of 0.2 deliver 106-108 %, x actions of 0.3 87-89 %
 (velocity profile: 93 % and 72 %). Only the synchronized one holds the pusher's height on the
-way: its worst height error per trial is <= 1.0 mm against up to 18 mm with each joint limited
+way: its worst height error per trial is <= 1.01 mm against up to 18 mm with each joint limited
 alone (the fast joints arrive first and the path curves, in z as in xy).
 
 Why a generator at all: fed as steps, a 2 cm / 0.1 rad command asked the servos for several
@@ -64,6 +64,12 @@ def at_rest(q, xp) -> ServoReference:
     return ServoReference(q, xp.zeros_like(q))
 
 
+def _braking_speed(distance, ad, dt: float, xp):
+    """The largest speed from which braking by ``ad`` (= acceleration * dt) per step of ``dt``
+    still stops within ``distance``: the root of ``v dt / 2 + v^2 / (2 a) = distance``."""
+    return ad * (xp.sqrt(0.25 + 2.0 * distance / (ad * dt)) - 0.5)
+
+
 def advance(ref: ServoReference, q_target, dt: float, v_max, a_max, xp) -> ServoReference:
     """One substep of ``dt`` s toward ``q_target`` within ``v_max`` and ``a_max`` (per joint).
 
@@ -82,7 +88,7 @@ def advance(ref: ServoReference, q_target, dt: float, v_max, a_max, xp) -> Servo
         return ServoReference(ref.position + step, step / dt)
     a_max = xp.asarray(a_max)
     ad = a_max * dt
-    v_stop = ad * (xp.sqrt(0.25 + 2.0 * xp.abs(e) / (ad * dt)) - 0.5)
+    v_stop = _braking_speed(xp.abs(e), ad, dt, xp)
     v_des = xp.sign(e) * xp.minimum(xp.minimum(v_max, v_stop), xp.abs(e) / dt)
     v = ref.velocity + xp.clip(v_des - ref.velocity, -ad, ad)
     position = ref.position + v * dt
@@ -96,7 +102,8 @@ def advance_synchronized(ref: ServoReference, q_target, dt: float, v_max, a_max,
     ``v_max`` and ``a_max`` still hold): the reference moves along the straight joint-space line
     to the target, as a time-synchronized generator (franky / Ruckig) makes all joints arrive
     together. ``advance`` limits each joint alone, so fast joints arrive first and the pusher
-    leaves its height on the way (up to 18 mm for 2 cm commands: BENCHMARKS.md "The arm did not hold the pusher's height").
+    leaves its height on the way (up to 18 mm for 2 cm commands: BENCHMARKS.md "The arm did not
+    hold the pusher's height").
 
     Along the unit direction ``u`` of the remaining error ``e`` the line's limits are the
     tightest joint's: speed ``min_j v_max_j / |u_j|``, acceleration ``a_line = min_j a_max_j /
@@ -113,8 +120,9 @@ def advance_synchronized(ref: ServoReference, q_target, dt: float, v_max, a_max,
     random-walking 0.03 rad per joint every 10 substeps, then held, overshoot the last one by a
     median 7.4 mrad (p95 24, max 41) against 0.05 (p95 0.8) per joint alone. It converges and
     stays within every limit; the pusher stayed within 1.01 mm of its height in the tracking
-    trials (and within 1.0 mm in 10 of ft2's eval02 episodes at 1.5 cm). A variant that rate-limits the line speed and clips the
-    velocity change per joint overshoots 0.02 mrad (p95 0.05) and is as straight from rest
+    trials (and within 1.0 mm in 10 of ft2's eval02 episodes at 1.5 cm). A variant that
+    rate-limits the line speed and clips the velocity change per joint overshoots 0.02 mrad
+    (p95 0.05) and is as straight from rest
     (NOTES.md, twenty-sixth session); not adopted yet: every synchronized-arm figure so far ran
     on this one."""
     v_max, a_max = xp.asarray(v_max), xp.asarray(a_max)
@@ -126,7 +134,7 @@ def advance_synchronized(ref: ServoReference, q_target, dt: float, v_max, a_max,
     s_max = xp.min(v_max / au, axis=-1, keepdims=True)
     a_line = xp.min(a_max / au, axis=-1, keepdims=True)   # |u| = 1: some |u_j| >= 1/sqrt(7): finite
     ad = a_line * dt
-    s_stop = ad * (xp.sqrt(0.25 + 2.0 * dist / (ad * dt)) - 0.5)
+    s_stop = _braking_speed(dist, ad, dt, xp)
     s_des = xp.where(moving, xp.minimum(xp.minimum(s_max, s_stop), dist / dt), 0.0)
     dv = s_des * u - ref.velocity
     k = xp.minimum(1.0, xp.min(a_max * dt / xp.maximum(xp.abs(dv), eps), axis=-1, keepdims=True))

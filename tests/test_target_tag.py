@@ -80,6 +80,23 @@ def test_target_and_target_tag_together_are_refused_on_the_robot(tmp_path, capsy
     assert rc == 2 and "not both" in err and len(err.splitlines()) == 1
 
 
+def _deploy_with_target_tag(tmp_path, x: str, y: str):
+    """The scripted pusher deployed on the simulated robot through the rendered camera (a perfect
+    calibration), the target read from tag 6 laid at (x, y). Returns (rc, run directory)."""
+    from pushjax.real.handeye import HandEyeCalibration
+    tagged = sim_scene.build_tagged_scene("block")
+    m = tagged.scene.model
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    calib = tmp_path / "calib.json"
+    HandEyeCalibration(T_base_cam=sim_scene.true_T_base_cam(m, d)).save(calib)
+    deploy_cli.record_calibration_camera(calib, tagged.intrinsics)
+    out = tmp_path / "run"
+    rc = deploy_cli.main(["run", "--robot", "sim", "--perception", "camera", "--calibration", str(calib),
+                          "--target", x, y, "--target-tag", "6", "--fast", "--max-ticks", "160", "--out", str(out)])
+    return rc, out
+
+
 @needs_render
 @pytest.mark.slow
 def test_deploy_pushes_to_where_the_tag_lies(tmp_path, capsys):
@@ -88,18 +105,7 @@ def test_deploy_pushes_to_where_the_tag_lies(tmp_path, capsys):
     synchronized arm the scripted pusher overshoots in y and walks round the object; the hand
     then hides the object's tag for > 3 frames and deploy stops safely: tag lost. NOTES.md,
     twenty-sixth session.)"""
-    from pushjax.real.handeye import HandEyeCalibration
-    tagged = sim_scene.build_tagged_scene("block")
-    m = tagged.scene.model
-    d = mujoco.MjData(m)
-    mujoco.mj_forward(m, d)
-    calib = tmp_path / "calib.json"
-    HandEyeCalibration(T_base_cam=sim_scene.true_T_base_cam(m, d)).save(calib)  # a perfect calibration
-    deploy_cli.record_calibration_camera(calib, tagged.intrinsics)
-    out = tmp_path / "run"
-    rc = deploy_cli.main(["run", "--robot", "sim", "--perception", "camera", "--calibration", str(calib),
-                          "--target", "0.54", "-0.08", "--target-tag", "6", "--fast", "--max-ticks", "160",
-                          "--out", str(out)])
+    rc, out = _deploy_with_target_tag(tmp_path, "0.54", "-0.08")
     err = capsys.readouterr().err
     assert rc == 0, err
     assert "target from tag 6: (0.540, -0.080) m" in err
@@ -114,18 +120,7 @@ def test_a_pusher_hiding_the_object_tag_stops_deploy_safely(tmp_path, capsys):
     """At (0.52, -0.08) the scripted pusher overshoots in y and walks round the object; the hand
     hides the object's tag for more than --max-lost-frames (3) frames: a safety stop, rc 1,
     with the cause in summary.json (not a push on a stale pose)."""
-    from pushjax.real.handeye import HandEyeCalibration
-    tagged = sim_scene.build_tagged_scene("block")
-    m = tagged.scene.model
-    d = mujoco.MjData(m)
-    mujoco.mj_forward(m, d)
-    calib = tmp_path / "calib.json"
-    HandEyeCalibration(T_base_cam=sim_scene.true_T_base_cam(m, d)).save(calib)
-    deploy_cli.record_calibration_camera(calib, tagged.intrinsics)
-    out = tmp_path / "run"
-    rc = deploy_cli.main(["run", "--robot", "sim", "--perception", "camera", "--calibration", str(calib),
-                          "--target", "0.52", "-0.08", "--target-tag", "6", "--fast", "--max-ticks", "160",
-                          "--out", str(out)])
+    rc, out = _deploy_with_target_tag(tmp_path, "0.52", "-0.08")
     capsys.readouterr()
     s = json.loads((out / "summary.json").read_text())
     assert rc == 1 and s["success"] is False and "tag lost" in s["cause"], s

@@ -20,7 +20,8 @@ from dataclasses import dataclass
 from pushjax.atomic import atomic_write_json
 from pushjax.cli_args import (EXIT_INTERRUPTED, EXIT_USAGE, RUN_SUBDIRS, Parser, UsageError, add_checkpoint,
                               add_out, add_seed, resolve_checkpoint, writable_file)
-from pushjax.config import BUILTIN_OBJECTS, PUSHER_HEIGHT_RANGE_M, SERVO_PROFILES, TRAINING_OBJECT, UNSEEN_OBJECTS, StallExplorationConfig
+from pushjax.config import (BUILTIN_OBJECTS, PUSHER_HEIGHT_RANGE_M, SERVO_PROFILES, TRAINING_OBJECT, UNSEEN_OBJECTS,
+                             StallExplorationConfig)
 from pushjax.errors import first_line
 from pushjax.evaluation.runner import STALL_MOVE_M, STALL_STEPS
 
@@ -100,8 +101,9 @@ def build_parser() -> argparse.ArgumentParser:
     what.add_argument("--pusher-height", type=float, metavar="M",
                       help=f"TCP (fingertip) height above the table, m ({PUSHER_HEIGHT_RANGE_M[0]}-"
                            f"{PUSHER_HEIGHT_RANGE_M[1]}), instead of each policy's own (its training's; 0.015 for "
-                           "every checkpoint before 2026-12-18): an evaluation axis, the observation has no height. Lower pushes "
-                           "tip tall, narrow objects less (BENCHMARKS.md \"The arm did not hold the pusher's height\")")
+                           "every checkpoint before 2026-12-18): an evaluation axis, the observation has no "
+                           "height. Lower pushes tip tall, narrow objects less (BENCHMARKS.md \"The arm did not "
+                           "hold the pusher's height\")")
     what.add_argument("--episodes", type=int, default=50, metavar="N", help="episodes per object (default 50)")
     add_seed(what, what="episode i uses fold_in(PRNGKey(seed), i)")
     sim = p.add_argument_group("simulator")
@@ -438,7 +440,7 @@ def _report(args, methods, results, physics, out_dir, json_path, video_path, obj
 
     summaries = {m: {r.object_name: R.summarize(r) for r in runs} for m, runs in results.items()}
     print_report(methods, summaries, args.episodes, physics,
-                 _ranges_note(args) + _step_limit_note(args) + _fixed_physics_note(objects, args))
+                 _ranges_note(args) + _override_note(args) + _fixed_physics_note(objects, args))
 
     figure_paths = []
     if out_dir is not None:
@@ -540,7 +542,7 @@ def _settings(args) -> dict:
     }
 
 
-def _step_limit_note(args) -> str:
+def _override_note(args) -> str:
     """``, step limit 200 control steps (--max-steps)`` (and the arm / pusher height overrides)
     for the headings when they are given."""
     parts = [] if args.max_steps is None else [f", step limit {args.max_steps} control steps (--max-steps)"]

@@ -85,7 +85,9 @@ def arm_note(cfg: TrainConfig, directory: str | pathlib.Path) -> str | None:
     was trained on ``velocity_acceleration``; the default is now ``synchronized``). None if alike."""
     _, src = _source(pathlib.Path(directory))
     a, b = src.env.task, cfg.env.task
-    parts = [f"arm {a.servo_profile} -> {b.servo_profile} (--servo-profile)"] if a.servo_profile != b.servo_profile else []
+    parts = []
+    if a.servo_profile != b.servo_profile:
+        parts.append(f"arm {a.servo_profile} -> {b.servo_profile} (--servo-profile)")
     if a.pusher_height_m != b.pusher_height_m:
         parts.append(f"pusher height {a.pusher_height_m} -> {b.pusher_height_m} m (--pusher-height)")
     return f"note: --init-from {directory} was trained with another {'; '.join(parts)}" if parts else None
