@@ -334,11 +334,20 @@ class StallExplorationConfig:
     the object moves or the pusher closes in again. The defaults were chosen before any
     measurement (0.25 s at 20 Hz; 2 mm, 40 % of the stall detector's 5 mm) and measured on the
     validation and evaluation sets (BENCHMARKS.md "Sampled actions at stalls").
+
+    A second trigger, slow progress (2026-12-18): over the last ``progress_steps`` control steps
+    the object came closer to the target by less than ``progress_m`` (d2) and the pusher came no
+    closer to the object than ``progress_m`` (d1). It catches the push / back-off cycle in which
+    the object creeps a millimetre a cycle, never still for ``steps`` steps (BENCHMARKS.md "A
+    second stall trigger: slow progress"). ``progress_steps = 0`` turns it off (every report
+    before 2026-12-18). Its values (0.5 s, 1 cm) were chosen before any measurement.
     """
 
     steps: int = 5          # control steps the object must have been still (5 = 0.25 s at 20 Hz)
     move_m: float = 0.002   # m: "still" is less than this from where it is now, over those steps
     temperature: float = 1.0  # scale of the policy's own pre-tanh standard deviation (1: as trained)
+    progress_steps: int = 10  # control steps of the slow-progress window (10 = 0.5 s; 0: off)
+    progress_m: float = 0.01  # m: "slow" is closing by less than this over that window (d2 and d1)
 
     def validate(self) -> "StallExplorationConfig":
         if isinstance(self.steps, bool) or not (isinstance(self.steps, int) and self.steps >= 1):
@@ -347,6 +356,12 @@ class StallExplorationConfig:
             raise ConfigError(f"stall exploration needs move_m > 0 m, got {self.move_m}")
         if not (math.isfinite(self.temperature) and self.temperature > 0):
             raise ConfigError(f"stall exploration needs temperature > 0, got {self.temperature}")
+        if isinstance(self.progress_steps, bool) or not (isinstance(self.progress_steps, int)
+                                                         and self.progress_steps >= 0):
+            raise ConfigError(f"stall exploration needs progress_steps >= 0 control steps (0: off), "
+                              f"got {self.progress_steps}")
+        if not (math.isfinite(self.progress_m) and self.progress_m > 0):
+            raise ConfigError(f"stall exploration needs progress_m > 0 m, got {self.progress_m}")
         return self
 
 

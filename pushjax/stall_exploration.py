@@ -19,6 +19,14 @@ d1, d2 and the object's xy), so the same wrapper runs in C MuJoCo evaluation and
 It compares d1 at the two ends of the window: a pusher backing off from the object or circling
 it at a constant distance counts as stalled too (only closing in does not). On the robot the
 object's xy is the tag's: tag jitter near ``move_m`` would keep the trigger off.
+
+A second trigger, slow progress (``StallExplorationConfig.progress_steps``, ``progress_m``):
+on the synchronized arm ``contact_family_sync`` fails vl07_irregular in a push / back-off
+cycle (saturated actions toward the object for 1-3 steps, then away), the object creeping ~1 mm
+a cycle, so it is never still and the first trigger rarely fires. Over the last
+``progress_steps`` steps the object closing on the target (d2) by less than ``progress_m`` and
+the pusher closing on the object (d1) by less than ``progress_m`` also counts as stalled
+(BENCHMARKS.md "A second stall trigger: slow progress"). Its 1 cm is far above tag jitter.
 """
 from __future__ import annotations
 
@@ -62,7 +70,8 @@ class StallExploringPolicy:
         self._px, self._py = names.index("px"), names.index("py")
         self._radius = float(task.success_radius_m)
         self._xy: deque = deque(maxlen=cfg.steps + 1)
-        self._d1s: deque = deque(maxlen=cfg.steps + 1)
+        self._d1s: deque = deque(maxlen=max(cfg.steps, cfg.progress_steps) + 1)
+        self._d2s: deque = deque(maxlen=cfg.progress_steps + 1)
         self._key = None
         self._t = 0
         self.sampled_steps = 0
@@ -77,21 +86,34 @@ class StallExploringPolicy:
         self._key = jax.random.fold_in(key, STALL_KEY)
         self._xy.clear()
         self._d1s.clear()
+        self._d2s.clear()
         self._t = 0
         self.sampled_steps = 0
 
     def _record_and_check(self, obs) -> bool:
-        """Record ``obs`` in the window and say whether the episode has stalled: over the last
-        ``steps`` steps the object stayed within ``move_m`` and the pusher came no closer to it
-        than ``move_m`` (d1), the object farther than the success radius from the target. The d1
-        condition keeps the approach out: there the object is still too, but the pusher closes
-        ~1-2 cm a step."""
+        """Record ``obs`` in the windows and say whether the episode has stalled, the object
+        farther than the success radius from the target and either
+        - still: over the last ``steps`` steps the object stayed within ``move_m`` and the
+          pusher came no closer to it than ``move_m`` (d1), or
+        - slow (``progress_steps`` > 0): over the last ``progress_steps`` steps the object came
+          closer to the target (d2) and the pusher closer to the object (d1) by less than
+          ``progress_m`` each.
+        The d1 conditions keep the approach out: there the object is still too, but the pusher
+        closes ~1-2 cm a step."""
         obs = np.asarray(obs)
+        d1, d2 = float(obs[self._d1]), float(obs[self._d2])
         self._xy.append((float(obs[self._px]), float(obs[self._py])))
-        self._d1s.append(float(obs[self._d1]))
-        return (len(self._xy) == self._xy.maxlen and float(obs[self._d2]) > self._radius
-                and self._d1s[0] - self._d1s[-1] < self.cfg.move_m
-                and object_still(self._xy, self.cfg.move_m))
+        self._d1s.append(d1)
+        self._d2s.append(d2)
+        if d2 <= self._radius:
+            return False
+        cfg, n = self.cfg, len(self._d1s)
+        still = (len(self._xy) == self._xy.maxlen and self._d1s[n - cfg.steps - 1] - d1 < cfg.move_m
+                 and object_still(self._xy, cfg.move_m))
+        slow = (cfg.progress_steps > 0 and len(self._d2s) == self._d2s.maxlen
+                and self._d2s[0] - d2 < cfg.progress_m
+                and self._d1s[n - cfg.progress_steps - 1] - d1 < cfg.progress_m)
+        return still or slow
 
     def act(self, obs, target_xy=None):
         if self._key is None:

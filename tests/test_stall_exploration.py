@@ -39,8 +39,10 @@ def _obs(xy, d2=0.1, d1=0.05):
     return np.array([d1, d2, 0.0, xy[0], xy[1], 0.5, 0.3])
 
 
-def _wrapped(steps=3, move_m=0.002):
-    pol = StallExploringPolicy(_Fake(), StallExplorationConfig(steps=steps, move_m=move_m), TASK)
+def _wrapped(steps=3, move_m=0.002, progress_steps=0):
+    """The first trigger alone unless ``progress_steps`` > 0 (the slow-progress trigger too)."""
+    cfg = StallExplorationConfig(steps=steps, move_m=move_m, progress_steps=progress_steps)
+    pol = StallExploringPolicy(_Fake(), cfg, TASK)
     pol.policy.keys.clear()  # the draw compiled at construction
     pol.reset(jax.random.PRNGKey(0))
     return pol
@@ -76,6 +78,44 @@ def test_no_draw_within_the_success_radius():
     assert all((a == MODE).all() for a in acts) and pol.sampled_steps == 0
 
 
+def _creep(pol, n, per_step_m=0.0008, d1=0.03):
+    """``n`` steps of an object creeping ``per_step_m`` a step toward the target (x and d2),
+    the pusher ``d1`` from it: never still over 3 steps (2.4 mm > 2 mm), 8 mm in 10 steps."""
+    return [bool((pol.act(_obs((0.5 + per_step_m * i, 0.1), d2=0.2 - per_step_m * i, d1=d1)) == SAMPLED).all())
+            for i in range(n)]
+
+
+def test_slow_progress_samples_once_its_window_is_full():
+    drawn = _creep(_wrapped(progress_steps=10), 14)
+    assert drawn == [False] * 10 + [True] * 4  # 11 observations span 10 steps
+
+
+def test_without_the_slow_progress_trigger_a_creeping_object_keeps_the_mode():
+    assert not any(_creep(_wrapped(progress_steps=0), 14))
+
+
+def test_no_slow_progress_draw_while_the_object_closes_on_the_target():
+    assert not any(_creep(_wrapped(progress_steps=10), 20, per_step_m=0.0011))  # 11 mm in 10 steps
+
+
+def test_no_slow_progress_draw_while_the_pusher_approaches():
+    pol = _wrapped(progress_steps=10)
+    approach = [pol.act(_obs((0.5, 0.1), d2=0.2, d1=0.3 - 0.0015 * i)) for i in range(20)]  # 15 mm / 10 steps
+    assert all((a == MODE).all() for a in approach) and pol.sampled_steps == 0
+
+
+def test_the_push_back_off_cycle_samples():
+    """The cycle of contact_family_sync on vl07_irregular (BENCHMARKS.md "A second stall trigger"):
+    the pusher 2-3.5 cm from the object, in and out every 3 steps, the object creeping 0.8 mm a
+    step (never still over 5 steps). The window's d1 closes by 1.5 cm where it starts at the
+    farthest point and ends at the nearest (every third step): those keep the mode."""
+    pol = _wrapped(steps=5, progress_steps=10)
+    d1 = [0.021, 0.028, 0.036] * 8
+    drawn = [bool((pol.act(_obs((0.5 + 0.0008 * i, 0.1), d2=0.2 - 0.0008 * i, d1=d)) == SAMPLED).all())
+             for i, d in enumerate(d1)]
+    assert drawn == [False] * 10 + [i % 3 != 0 for i in range(10, 24)]
+
+
 def test_reset_starts_a_new_window_and_new_noise():
     pol = _wrapped(steps=2)
     for _ in range(4):
@@ -105,7 +145,9 @@ def test_the_scripted_pusher_cannot_explore():
         StallExploringPolicy(load_policy("scripted", TASK), StallExplorationConfig(), TASK)
 
 
-@pytest.mark.parametrize("kw", [{"steps": 0}, {"move_m": 0.0}, {"move_m": float("nan")}, {"temperature": -1.0}])
+@pytest.mark.parametrize("kw", [{"steps": 0}, {"move_m": 0.0}, {"move_m": float("nan")}, {"temperature": -1.0},
+                                {"progress_steps": -1}, {"progress_steps": True}, {"progress_m": 0.0},
+                                {"progress_m": float("inf")}])
 def test_bad_settings_are_config_errors(kw):
     with pytest.raises(ConfigError):
         StallExplorationConfig(**kw).validate()
@@ -177,12 +219,31 @@ def test_eval_explores_learned_policies_and_records_it(tmp_path, capsys):
                "--episodes", "2", "--explore-when-stalled", "--no-figures", "--quiet", "--json", str(js)])
     assert rc == 0, capsys.readouterr().err
     rep, out = json.loads(js.read_text()), capsys.readouterr().out
-    assert rep["explore_when_stalled"] == {"steps": 5, "move_m": 0.002, "temperature": 1.0}
+    assert rep["explore_when_stalled"] == {"steps": 5, "move_m": 0.002, "temperature": 1.0,
+                                           "progress_steps": 10, "progress_m": 0.01}
     assert set(rep["methods"]) == {"contact_family_ft30+explore", "scripted"}
     explored = rep["methods"]["contact_family_ft30+explore"]["objects"]["eval09_T"]
     assert all(isinstance(e["sampled_steps"], int) for e in explored["per_episode"])
     assert explored["episodes_sampled"] == sum(e["sampled_steps"] > 0 for e in explored["per_episode"])
     assert "+explore: the action was drawn" in out
+
+
+def test_eval_records_the_slow_progress_trigger_turned_off(tmp_path, capsys):
+    from pushjax.evaluation.cli import main
+
+    js = tmp_path / "r.json"
+    assert main(["--checkpoint", str(FT30), "--objects", "block", "--episodes", "1", "--max-steps", "2",
+                 "--explore-when-stalled", "--explore-progress-steps", "0", "--no-figures", "--quiet",
+                 "--json", str(js)]) == 0, capsys.readouterr().err
+    assert json.loads(js.read_text())["explore_when_stalled"]["progress_steps"] == 0
+
+
+def test_eval_refuses_a_progress_window_without_exploration(capsys):
+    from pushjax.evaluation.cli import main
+
+    rc = main(["--checkpoint", str(FT30), "--objects", "block", "--explore-progress-steps", "5", "--episodes", "1"])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and "--explore-when-stalled" in err and len(err.splitlines()) == 1
 
 
 def test_eval_refuses_exploration_without_a_learned_policy(capsys):

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 from pushjax.atomic import atomic_write_json
 from pushjax.cli_args import (EXIT_INTERRUPTED, EXIT_USAGE, RUN_SUBDIRS, Parser, UsageError, add_checkpoint,
-                              add_out, add_seed, resolve_checkpoint, writable_file)
+                              add_out, add_seed, nonneg_int, resolve_checkpoint, writable_file)
 from pushjax.config import (BUILTIN_OBJECTS, PUSHER_HEIGHT_RANGE_M, SERVO_PROFILES, TRAINING_OBJECT, UNSEEN_OBJECTS,
                              StallExplorationConfig)
 from pushjax.errors import first_line
@@ -67,8 +67,13 @@ def build_parser() -> argparse.ArgumentParser:
     who.add_argument("--explore-when-stalled", action="store_true",
                      help="learned policies: sample the policy's own distribution instead of its mode while "
                           f"the object has been still and the pusher has not closed on it for {_STALL.steps} control "
-                          f"steps (< {_STALL.move_m * 1000:g} mm), short of the target (StallExplorationConfig; C "
-                          "MuJoCo only; a scripted pusher in --compare is unchanged)")
+                          f"steps (< {_STALL.move_m * 1000:g} mm), or neither has closed in by "
+                          f"{_STALL.progress_m * 100:g} cm over {_STALL.progress_steps} steps (slow progress), short of "
+                          "the target (StallExplorationConfig; C MuJoCo only; a scripted pusher in --compare is "
+                          "unchanged)")
+    who.add_argument("--explore-progress-steps", type=nonneg_int, metavar="N",
+                     help=f"with --explore-when-stalled: the slow-progress window, control steps (default "
+                          f"{_STALL.progress_steps}; 0: off, the trigger of every report before 2026-12-18)")
     what = p.add_argument_group("objects and episodes")
     what.add_argument("--objects", nargs="+", metavar="NAME",
                       help=f"built-in objects to evaluate (default: all of {', '.join(BUILTIN_OBJECTS)}; "
@@ -281,16 +286,25 @@ def with_task_overrides(methods: list[Method], max_steps: int | None = None, ser
     return [dataclasses.replace(m, task=dataclasses.replace(m.task, **fields).validate()) for m in methods]
 
 
-def with_stall_exploration(methods: list[Method]) -> list[Method]:
-    """``methods`` with every learned policy wrapped in ``StallExploringPolicy`` (default
-    ``StallExplorationConfig``) and named ``NAME+explore``; the scripted pusher unchanged."""
+def stall_config(args) -> StallExplorationConfig | None:
+    """The ``StallExplorationConfig`` of ``--explore-when-stalled`` (None without it)."""
+    if not args.explore_when_stalled:
+        return None
+    if args.explore_progress_steps is None:
+        return _STALL
+    return dataclasses.replace(_STALL, progress_steps=args.explore_progress_steps).validate()
+
+
+def with_stall_exploration(methods: list[Method], cfg: StallExplorationConfig = _STALL) -> list[Method]:
+    """``methods`` with every learned policy wrapped in ``StallExploringPolicy`` (``cfg``) and
+    named ``NAME+explore``; the scripted pusher unchanged."""
     from pushjax.stall_exploration import StallExploringPolicy
 
     out = []
     for m in methods:
         if m.spec != "scripted":
             m = dataclasses.replace(m, name=f"{m.name}+explore",
-                                    policy=StallExploringPolicy(m.policy, _STALL, m.task))
+                                    policy=StallExploringPolicy(m.policy, cfg, m.task))
         out.append(m)
     return out
 
@@ -333,6 +347,8 @@ def run(args) -> int:
         raise UsageError(f"--max-steps must be >= 1 control step, got {args.max_steps}")
     if args.video and args.video_episodes < 1:
         raise UsageError(f"--video-episodes must be >= 1, got {args.video_episodes}")
+    if args.explore_progress_steps is not None and not args.explore_when_stalled:
+        raise UsageError("--explore-progress-steps sets a trigger of --explore-when-stalled: give both")
     if args.explore_when_stalled and args.backend == "mjx":
         raise UsageError("--explore-when-stalled keeps per-episode state and runs on --backend mujoco only")
     if args.explore_when_stalled and all(s == "scripted" for s in specs):
@@ -356,7 +372,7 @@ def run(args) -> int:
     methods = with_task_overrides(_load_methods(specs, args.randomize_target), args.max_steps,
                                   args.servo_profile, args.pusher_height)
     if args.explore_when_stalled:
-        methods = with_stall_exploration(methods)
+        methods = with_stall_exploration(methods, stall_config(args))
     if args.backend == "mjx":
         from pushjax.mjx_env import resolve_impl
         try:
@@ -538,7 +554,7 @@ def _settings(args) -> dict:
         "servo_profile_override": args.servo_profile,      # --servo-profile (None: each policy's own)
         "pusher_height_override_m": args.pusher_height,    # --pusher-height (None: each policy's own)
         # --explore-when-stalled: the StallExplorationConfig learned policies ran with (None: the mode)
-        "explore_when_stalled": dataclasses.asdict(_STALL) if args.explore_when_stalled else None,
+        "explore_when_stalled": dataclasses.asdict(stall_config(args)) if args.explore_when_stalled else None,
     }
 
 

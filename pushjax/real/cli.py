@@ -205,8 +205,9 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--explore-when-stalled", action="store_true",
                    help="a learned policy: sample its own distribution instead of its mode while the object has "
                         f"been still and the pusher has not closed on it for {_STALL.steps} ticks "
-                        f"(< {_STALL.move_m * 1000:g} mm), short of the target (StallExplorationConfig; the noise is "
-                        "drawn from --seed and --episode)")
+                        f"(< {_STALL.move_m * 1000:g} mm), or neither has closed in by {_STALL.progress_m * 100:g} cm "
+                        f"over {_STALL.progress_steps} ticks (slow progress), short of the target "
+                        "(StallExplorationConfig; the noise is drawn from --seed and --episode)")
     r.add_argument("--fast", action="store_true", help="sim: run faster than real time")
     r.add_argument("--episode", type=seed_int, default=0, help="sim: episode draw (randomization key)")
     return p
