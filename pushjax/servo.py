@@ -140,3 +140,36 @@ def advance_synchronized(ref: ServoReference, q_target, dt: float, v_max, a_max,
     k = xp.minimum(1.0, xp.min(a_max * dt / xp.maximum(xp.abs(dv), eps), axis=-1, keepdims=True))
     v = ref.velocity + k * dv
     return ServoReference(ref.position + v * dt, v)
+
+
+def _floats(x) -> list:
+    return x.tolist() if hasattr(x, "tolist") else [float(v) for v in x]
+
+
+def advance_synchronized_one(ref: ServoReference, q_target, dt: float, v_max, a_max,
+                             eps: float = 1e-9) -> ServoReference:
+    """``advance_synchronized`` for one arm ((7,) arrays) in plain Python floats: the C MuJoCo
+    path (one environment, every physics substep), where numpy's per-call overhead on 7-element
+    arrays made the generator cost ~55 us a substep (~22 % of the control step's time); this
+    costs a fraction of that. The same operations in the same order, so it agrees with
+    ``advance_synchronized(..., numpy)`` to the last bit or so (tests/test_servo.py)."""
+    import math
+
+    import numpy as np
+
+    p, v0 = _floats(ref.position), _floats(ref.velocity)
+    vm, am = _floats(v_max), _floats(a_max)
+    e = [t - q for t, q in zip(_floats(q_target), p)]
+    dist = math.sqrt(sum(x * x for x in e))
+    moving = dist > eps
+    u = [x / (dist if moving else 1.0) for x in e]
+    au = [max(abs(x), eps) for x in u]
+    s_max = min(a / b for a, b in zip(vm, au))
+    a_line = min(a / b for a, b in zip(am, au))
+    ad = a_line * dt
+    s_stop = ad * (math.sqrt(0.25 + 2.0 * dist / (ad * dt)) - 0.5)
+    s_des = min(min(s_max, s_stop), dist / dt) if moving else 0.0
+    dv = [s_des * ui - vi for ui, vi in zip(u, v0)]
+    k = min(1.0, min(a * dt / max(abs(d), eps) for a, d in zip(am, dv)))
+    v = [vi + k * d for vi, d in zip(v0, dv)]
+    return ServoReference(np.array([pi + vi * dt for pi, vi in zip(p, v)]), np.array(v))

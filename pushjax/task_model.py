@@ -156,8 +156,12 @@ class TaskModel:
         if profile == "velocity":
             ref = servo.advance(ref, q_cmd, self.substep_dt, servo.FRANKA_MAX_JOINT_VEL, None, xp)
             return ref, ref.position
-        step = servo.advance_synchronized if profile == "synchronized" else servo.advance
-        ref = step(ref, q_cmd, self.substep_dt, servo.FRANKA_MAX_JOINT_VEL, servo.FRANKA_MAX_JOINT_ACC, xp)
+        v_max, a_max = servo.FRANKA_MAX_JOINT_VEL, servo.FRANKA_MAX_JOINT_ACC
+        if profile == "synchronized" and xp is np and np.ndim(q_cmd) == 1:
+            ref = servo.advance_synchronized_one(ref, q_cmd, self.substep_dt, v_max, a_max)  # C MuJoCo: faster
+        else:
+            step = servo.advance_synchronized if profile == "synchronized" else servo.advance
+            ref = step(ref, q_cmd, self.substep_dt, v_max, a_max, xp)
         return ref, ref.position + self.servo_lead_s * ref.velocity
 
     def initial_qpos(self, params: randomization.EpisodeParams, q_arm, xp):

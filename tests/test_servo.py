@@ -124,3 +124,37 @@ def test_synchronized_profile_turns_a_moving_reference_toward_a_new_target():
 def test_synchronized_profile_numpy_and_jax_agree():
     target = np.array([0.3, -0.02, 0.5, -1.0, 0.01, 0.2, -0.4])
     np.testing.assert_allclose(_run_sync(target, 60)[0], _run_sync(target, 60, xp=jnp)[0], atol=2e-5)
+
+
+def test_the_one_arm_synchronized_generator_equals_the_array_one():
+    """``advance_synchronized_one`` (plain floats, the C MuJoCo path) against
+    ``advance_synchronized`` on numpy: random references, at rest and moving fast, and targets
+    from on the reference (within eps) to far away."""
+    rng = np.random.default_rng(0)
+    for _ in range(2000):
+        ref = servo.ServoReference(rng.normal(size=7) * 0.3, rng.normal(size=7) * rng.choice([0.0, 0.01, 0.5, 2.0]))
+        target = ref.position + rng.normal(size=7) * rng.choice([0.0, 1e-10, 1e-4, 0.01, 0.3, 2.0])
+        a = servo.advance_synchronized(ref, target, DT, V, A, np)
+        b = servo.advance_synchronized_one(ref, target, DT, V, A)
+        np.testing.assert_allclose(b.position, a.position, rtol=0, atol=1e-15)
+        np.testing.assert_allclose(b.velocity, a.velocity, rtol=0, atol=1e-13)
+
+
+def test_the_c_mujoco_substep_uses_the_one_arm_generator_on_one_arm_only(monkeypatch):
+    """TaskModel.servo_substep: numpy and one arm -> the float version; a batch of arms or JAX ->
+    the array version (checked by making the float version fail)."""
+    from pushjax.config import EnvConfig, TaskConfig
+    from pushjax.task_model import TaskModel
+
+    core = TaskModel(EnvConfig(object_name="block", task=TaskConfig(servo_profile="synchronized")))
+    ref = servo.at_rest(np.zeros(7), np)
+    target = np.full(7, 0.01)
+    want = servo.advance_synchronized(ref, target, core.substep_dt, V, A, np)
+    got, ctrl = core.servo_substep(ref, target, np)
+    np.testing.assert_allclose(got.position, want.position, atol=1e-15)
+    monkeypatch.setattr(servo, "advance_synchronized_one", lambda *a, **k: 1 / 0)
+    with pytest.raises(ZeroDivisionError):
+        core.servo_substep(ref, target, np)
+    batch = servo.at_rest(np.zeros((3, 7)), np)
+    assert core.servo_substep(batch, np.full((3, 7), 0.01), np)[0].position.shape == (3, 7)
+    assert np.asarray(core.servo_substep(servo.at_rest(jnp.zeros(7), jnp), jnp.full(7, 0.01), jnp)[1]).shape == (7,)
