@@ -303,6 +303,7 @@ def test_deploy_explores_with_a_learned_policy_and_records_it(tmp_path, capsys):
     summary = json.loads((out / "summary.json").read_text())
     ticks = [json.loads(line) for line in (out / "ticks.jsonl").read_text().splitlines()]
     assert summary["explore_when_stalled"] is True and summary["seed"] == 3
+    assert summary["stall_exploration"]["progress_steps"] == 10  # the slow-progress trigger is on
     assert summary["sampled_ticks"] == sum(t["sampled"] for t in ticks) and len(ticks) == summary["ticks"]
 
 

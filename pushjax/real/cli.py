@@ -439,7 +439,10 @@ def _summary(res: RunResult | None, error: BaseException | None, args, target_xy
             "target_source": ("tag" if session is not None and session.target_from_tag else
                               "--target" if args.target is not None else "task"),
             "target_tag_error_m": None if session is None else session.target_tag_error_m,
-            "explore_when_stalled": bool(getattr(args, "explore_when_stalled", False)), "seed": args.seed}
+            "explore_when_stalled": bool(getattr(args, "explore_when_stalled", False)),
+            # its triggers (StallExplorationConfig: the slow-progress one since 2026-12-18); None without it
+            "stall_exploration": dataclasses.asdict(_STALL) if getattr(args, "explore_when_stalled", False) else None,
+            "seed": args.seed}
 
 
 def _finish(log: RunLog, res: RunResult | None, error: BaseException | None, args, target_xy, session=None) -> None:
