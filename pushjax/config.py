@@ -340,13 +340,14 @@ class StallExplorationConfig:
     closer to the object than ``progress_m`` (d1). It catches the push / back-off cycle in which
     the object creeps a millimetre a cycle, never still for ``steps`` steps (BENCHMARKS.md "A
     second stall trigger: slow progress"). ``progress_steps = 0`` turns it off (every report
-    before 2026-12-18). Its values (0.5 s, 1 cm) were chosen before any measurement.
+    before 2026-12-18). 1 cm and a first window of 10 steps were chosen before any measurement;
+    the window of 5 was then chosen on the validation set among 5, 10 and 20 (rule in NOTES.md).
     """
 
     steps: int = 5          # control steps the object must have been still (5 = 0.25 s at 20 Hz)
     move_m: float = 0.002   # m: "still" is less than this from where it is now, over those steps
     temperature: float = 1.0  # scale of the policy's own pre-tanh standard deviation (1: as trained)
-    progress_steps: int = 10  # control steps of the slow-progress window (10 = 0.5 s; 0: off)
+    progress_steps: int = 5   # control steps of the slow-progress window (5 = 0.25 s; 0: off)
     progress_m: float = 0.01  # m: "slow" is closing by less than this over that window (d2 and d1)
 
     def validate(self) -> "StallExplorationConfig":

@@ -220,7 +220,7 @@ def test_eval_explores_learned_policies_and_records_it(tmp_path, capsys):
     assert rc == 0, capsys.readouterr().err
     rep, out = json.loads(js.read_text()), capsys.readouterr().out
     assert rep["explore_when_stalled"] == {"steps": 5, "move_m": 0.002, "temperature": 1.0,
-                                           "progress_steps": 10, "progress_m": 0.01}
+                                           "progress_steps": 5, "progress_m": 0.01}
     assert set(rep["methods"]) == {"contact_family_ft30+explore", "scripted"}
     explored = rep["methods"]["contact_family_ft30+explore"]["objects"]["eval09_T"]
     assert all(isinstance(e["sampled_steps"], int) for e in explored["per_episode"])
@@ -303,7 +303,7 @@ def test_deploy_explores_with_a_learned_policy_and_records_it(tmp_path, capsys):
     summary = json.loads((out / "summary.json").read_text())
     ticks = [json.loads(line) for line in (out / "ticks.jsonl").read_text().splitlines()]
     assert summary["explore_when_stalled"] is True and summary["seed"] == 3
-    assert summary["stall_exploration"]["progress_steps"] == 10  # the slow-progress trigger is on
+    assert summary["stall_exploration"]["progress_steps"] == 5  # the slow-progress trigger is on
     assert summary["sampled_ticks"] == sum(t["sampled"] for t in ticks) and len(ticks) == summary["ticks"]
 
 
