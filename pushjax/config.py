@@ -342,6 +342,8 @@ class StallExplorationConfig:
     second stall trigger: slow progress"). ``progress_steps = 0`` turns it off (every report
     before 2026-12-18). 1 cm and a first window of 10 steps were chosen before any measurement;
     the window of 5 was then chosen on the validation set among 5, 10 and 20 (rule in NOTES.md).
+    With it any push that moves the object less than 2 mm a step toward the target samples too,
+    not only the cycle.
     """
 
     steps: int = 5          # control steps the object must have been still (5 = 0.25 s at 20 Hz)

@@ -152,7 +152,9 @@ def advance_synchronized_one(ref: ServoReference, q_target, dt: float, v_max, a_
     path (one environment, every physics substep), where numpy's per-call overhead on 7-element
     arrays made the generator cost ~55 us a substep (~22 % of the control step's time); this
     costs a fraction of that. The same operations in the same order, so it agrees with
-    ``advance_synchronized(..., numpy)`` to the last bit or so (tests/test_servo.py)."""
+    ``advance_synchronized(..., numpy)`` to the last bit or so (tests/test_servo.py). A
+    non-finite input goes to the array version (Python's ``min`` / ``max`` skip a NaN that
+    numpy propagates), so NaNs spread as they always did."""
     import math
 
     import numpy as np
@@ -161,6 +163,8 @@ def advance_synchronized_one(ref: ServoReference, q_target, dt: float, v_max, a_
     vm, am = _floats(v_max), _floats(a_max)
     e = [t - q for t, q in zip(_floats(q_target), p)]
     dist = math.sqrt(sum(x * x for x in e))
+    if not (math.isfinite(dist) and math.isfinite(sum(v0))):
+        return advance_synchronized(ref, np.asarray(q_target, float), dt, v_max, a_max, np, eps)
     moving = dist > eps
     u = [x / (dist if moving else 1.0) for x in e]
     au = [max(abs(x), eps) for x in u]

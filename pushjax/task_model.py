@@ -157,7 +157,7 @@ class TaskModel:
             ref = servo.advance(ref, q_cmd, self.substep_dt, servo.FRANKA_MAX_JOINT_VEL, None, xp)
             return ref, ref.position
         v_max, a_max = servo.FRANKA_MAX_JOINT_VEL, servo.FRANKA_MAX_JOINT_ACC
-        if profile == "synchronized" and xp is np and np.ndim(q_cmd) == 1:
+        if profile == "synchronized" and xp is np and np.ndim(q_cmd) == 1 and np.ndim(ref.position) == 1:
             ref = servo.advance_synchronized_one(ref, q_cmd, self.substep_dt, v_max, a_max)  # C MuJoCo: faster
         else:
             step = servo.advance_synchronized if profile == "synchronized" else servo.advance

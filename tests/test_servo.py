@@ -140,6 +140,17 @@ def test_the_one_arm_synchronized_generator_equals_the_array_one():
         np.testing.assert_allclose(b.velocity, a.velocity, rtol=0, atol=1e-13)
 
 
+@pytest.mark.parametrize("where", ["target", "velocity"])
+def test_the_one_arm_generator_spreads_a_nan_as_the_array_one_does(where):
+    ref = servo.ServoReference(np.zeros(7), np.zeros(7))
+    target = np.full(7, 0.01)
+    (target if where == "target" else ref.velocity)[3] = np.nan
+    a = servo.advance_synchronized(ref, target, DT, V, A, np)
+    b = servo.advance_synchronized_one(ref, target, DT, V, A)
+    assert np.isnan(a.position).all()  # numpy: every joint
+    np.testing.assert_array_equal(np.isnan(b.position), np.isnan(a.position))
+
+
 def test_the_c_mujoco_substep_uses_the_one_arm_generator_on_one_arm_only(monkeypatch):
     """TaskModel.servo_substep: numpy and one arm -> the float version; a batch of arms or JAX ->
     the array version (checked by making the float version fail)."""

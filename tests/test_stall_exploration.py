@@ -104,6 +104,24 @@ def test_no_slow_progress_draw_while_the_pusher_approaches():
     assert all((a == MODE).all() for a in approach) and pol.sampled_steps == 0
 
 
+def test_the_still_trigger_looks_back_its_own_window_beside_a_longer_one():
+    """steps 3 < progress_steps 10: the pusher closes 1.5 cm a step, then holds beside the still
+    object; the still trigger fires 3 steps after it stops (the slow one only after 10)."""
+    pol = _wrapped(steps=3, progress_steps=10)
+    approach = [pol.act(_obs((0.5, 0.1), d1=0.15 - 0.015 * i)) for i in range(7)]  # to 6 cm, then 4.5
+    held = [bool((pol.act(_obs((0.5, 0.1), d1=0.045)) == SAMPLED).all()) for _ in range(6)]
+    assert all((a == MODE).all() for a in approach) and held == [False] * 3 + [True] * 3
+
+
+def test_the_slow_trigger_looks_back_its_own_window_beside_a_longer_one():
+    """steps 8 > progress_steps 2: the object creeps (never still), the pusher closes 3 mm a
+    step: 6 mm over the slow window (slow), 2.4 cm over the still one's."""
+    pol = _wrapped(steps=8, progress_steps=2)
+    drawn = [bool((pol.act(_obs((0.5 + 0.001 * i, 0.1), d2=0.2 - 0.001 * i, d1=0.1 - 0.003 * i)) == SAMPLED).all())
+             for i in range(10)]
+    assert drawn == [False, False] + [True] * 8
+
+
 def test_the_push_back_off_cycle_samples():
     """The cycle of contact_family_sync on vl07_irregular (BENCHMARKS.md "A second stall trigger"):
     the pusher 2-3.5 cm from the object, in and out every 3 steps, the object creeping 0.8 mm a
