@@ -42,7 +42,10 @@ rad/s, rad/s^2, s.
 """
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
+
+import numpy as np
 
 # Franka's joint limits, re-exported here for the generator's callers.
 from pushjax.franka import FRANKA_MAX_JOINT_ACC, FRANKA_MAX_JOINT_TORQUE, FRANKA_MAX_JOINT_VEL  # noqa: F401
@@ -151,14 +154,11 @@ def advance_synchronized_one(ref: ServoReference, q_target, dt: float, v_max, a_
     """``advance_synchronized`` for one arm ((7,) arrays) in plain Python floats: the C MuJoCo
     path (one environment, every physics substep), where numpy's per-call overhead on 7-element
     arrays made the generator cost ~55 us a substep (~22 % of the control step's time); this
-    costs a fraction of that. The same operations in the same order, so it agrees with
+    costs about half of that (BENCHMARKS.md "A second stall trigger": +12 % control steps/s on
+    that path). The same operations in the same order, so it agrees with
     ``advance_synchronized(..., numpy)`` to the last bit or so (tests/test_servo.py). A
     non-finite input goes to the array version (Python's ``min`` / ``max`` skip a NaN that
     numpy propagates), so NaNs spread as they always did."""
-    import math
-
-    import numpy as np
-
     p, v0 = _floats(ref.position), _floats(ref.velocity)
     vm, am = _floats(v_max), _floats(a_max)
     e = [t - q for t, q in zip(_floats(q_target), p)]
