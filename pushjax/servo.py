@@ -171,7 +171,7 @@ def advance_synchronized_one(ref: ServoReference, q_target, dt: float, v_max, a_
     s_max = min(a / b for a, b in zip(vm, au))
     a_line = min(a / b for a, b in zip(am, au))
     ad = a_line * dt
-    s_stop = ad * (math.sqrt(0.25 + 2.0 * dist / (ad * dt)) - 0.5)
+    s_stop = _braking_speed(dist, ad, dt, math)  # math: sqrt on a float
     s_des = min(min(s_max, s_stop), dist / dt) if moving else 0.0
     dv = [s_des * ui - vi for ui, vi in zip(u, v0)]
     k = min(1.0, min(a * dt / max(abs(d), eps) for a, d in zip(am, dv)))
